@@ -105,6 +105,8 @@ pub fn analyse(
         w_azimuth: 1.0,
         physics: None,
         temperature: residuals.temperature,
+        physics_on: model::residual::PhysicsOn::Azimuth,
+        row_weights: None,
     };
     let p_full = full.pack(&probe)?;
     let (mf, nf) = (full.n_residuals(), full.n_params());

@@ -5,9 +5,11 @@ pub mod angles;
 pub mod calibration;
 pub mod error;
 pub mod identify;
+pub mod invariant;
 pub mod method;
 pub mod method_i;
 pub mod method_ii;
+pub mod noise;
 pub mod rbf_calibration;
 pub mod rbf_comp;
 pub mod report;
@@ -18,12 +20,16 @@ pub mod vector;
 
 pub use calibration::{Angles, Calibration, Evaluation, Fit, SensorCalibration};
 pub use error::{Error, Result};
+pub use invariant::InvariantMethod;
 pub use method::{FitData, InitialGuess, Method, Objective};
 pub use method_i::MethodI;
 pub use method_ii::MethodII;
 pub use model::{ProbeTemperature, SensorTemperature, TemperatureModel, TemperatureOrder};
+pub use noise::{NoiseModel, SensorNoise};
 pub use rbf_comp::{RbfCalibration, RbfMethod};
 pub use report::{FitReport, SolverReport, Termination};
-pub use spec::{MethodKind, MethodSpec, RbfSpec, Site, SqpSpec, TrrSpec, VectorSpec};
+pub use spec::{
+    InvariantSpec, MethodKind, MethodSpec, RbfSpec, Site, SqpSpec, TrrSpec, VectorSpec,
+};
 pub use stats::ErrorStats;
 pub use vector::VectorMethod;

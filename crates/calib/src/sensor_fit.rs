@@ -5,10 +5,11 @@ use crate::calibration::{Calibration, Fit, SensorCalibration};
 use crate::error::Result;
 use crate::identify;
 use crate::method::{FitData, InitialGuess, Objective, check_data};
+use crate::noise::{NoiseModel, SensorNoise};
 use crate::report::{FitReport, SolverReport};
 use model::{
-    AngleResiduals, Free, Parameterisation, ProbeErrors, ProbeTemperature, SensorErrors,
-    TemperatureModel, TemperatureOrder,
+    AngleResiduals, EarthField, Free, Parameterisation, PhysicsOn, ProbeErrors, ProbeTemperature,
+    SensorErrors, TemperatureModel, TemperatureOrder,
 };
 
 /// One solver stage: the residuals it works on and where it starts.
@@ -46,7 +47,32 @@ pub struct SensorFitSettings {
     /// `linear` or `quadratic`, every training position needs its `temp_c`, and the
     /// reference temperature T0 of the fitted model is the mean over the positions fitted.
     pub temperature: TemperatureOrder,
+    /// Which positions carry the physics rows (default: the azimuth set).
+    pub physics_on: PhysicsOn,
+    /// How the rows are weighted beyond the objective's own weights.
+    pub weighting: Weighting,
+    /// The stand's earth field: the field direction per position that the noise weights
+    /// are computed at (B = 1, DIP = 60 deg by default, the paper scenario's).
+    pub field: EarthField,
 }
+
+/// How the residual rows of a sensor-model fit are weighted.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Weighting {
+    /// Every row as it is (the paper's objectives): the default.
+    #[default]
+    Unit,
+    /// Each row by the inverse of its standard deviation under the sensor noise
+    /// (crate::noise), so that rows of different kinds and geometries count by what they
+    /// know. `None`: the noise is estimated from the residuals of a first pass with equal
+    /// relative noise on both sensors, then the fit is repeated with the estimate.
+    Noise(Option<SensorNoise>),
+}
+
+/// The relative noise (raw sigma over the sensor's gain) assumed for both sensors before a
+/// noise estimate exists. Only the ratio of the two sensors' noises moves the minimiser, so
+/// its value matters only through that ratio, here 1.
+pub const PRIOR_RELATIVE_NOISE: f64 = 1e-3;
 
 impl SensorFitSettings {
     /// Defaults: docs/MODEL.md section 4's initial guess, equal joint weights, identifiability on.
@@ -59,6 +85,9 @@ impl SensorFitSettings {
             identify: true,
             physics: None,
             temperature: TemperatureOrder::None,
+            physics_on: PhysicsOn::Azimuth,
+            weighting: Weighting::Unit,
+            field: EarthField::from_degrees(1.0, 60.0),
         }
     }
 
@@ -143,20 +172,77 @@ pub fn run_from(
     // The solution vectors of the stages, concatenated: for two-stage (Kg, Og) then
     // (Km, Om), which is the layout of the whole fit's parameter vector.
     let mut solution: Vec<f64> = Vec::new();
-    let mut run_stage = |name, mut residuals: AngleResiduals<'_>, probe: &mut ProbeErrors| {
+    let mut noise_notes: Vec<String> = Vec::new();
+    let mut run_stage = |name: &'static str,
+                         mut residuals: AngleResiduals<'_>,
+                         probe: &mut ProbeErrors| {
         residuals.fixed = *probe;
         residuals.physics = physics;
+        residuals.physics_on = settings.physics_on;
         residuals.temperature = temperature;
-        let x0 = residuals.pack(probe)?;
-        let stage = Stage {
-            name,
-            residuals,
-            x0,
+        let mut x = residuals.pack(probe)?;
+        // Unit weights: one pass. Noise weights: a pass with weights at the starting
+        // calibration (and the prior noise when none is given), the noise estimated from
+        // its residuals when not given, and a second pass with the weights at the first
+        // pass's calibration.
+        let passes: &[&'static str] = match settings.weighting {
+            Weighting::Unit => &[""],
+            Weighting::Noise(_) => &[" (noise weights, pass 1)", " (noise weights, pass 2)"],
         };
-        let (x, report) = solver.solve(&stage)?;
-        *probe = stage.residuals.unpack(&x)?;
-        temperature = stage.residuals.unpack_temperature(&x)?;
-        stages.push(report);
+        let mut noise = match settings.weighting {
+            Weighting::Noise(Some(n)) => Some(n),
+            Weighting::Noise(None) => Some(SensorNoise {
+                sigma_g: PRIOR_RELATIVE_NOISE * mean_gain(&probe.acc.k),
+                sigma_m: PRIOR_RELATIVE_NOISE * mean_gain(&probe.mag.k),
+            }),
+            Weighting::Unit => None,
+        };
+        for (pass, suffix) in passes.iter().enumerate() {
+            let current = if pass == 0 {
+                *probe
+            } else {
+                residuals.unpack(&x)?
+            };
+            let weights = match noise {
+                Some(n) => {
+                    Some(NoiseModel::new(n, &current, settings.field)?.row_weights(&residuals)?)
+                }
+                None => None,
+            };
+            let mut weighted = residuals;
+            weighted.row_weights = weights.as_deref();
+            let stage = Stage {
+                name,
+                residuals: weighted,
+                x0: x.clone(),
+            };
+            let (xs, mut report) = solver.solve(&stage)?;
+            report.stage = format!("{name}{suffix}");
+            stages.push(report);
+            x = xs;
+            if pass == 0
+                && let (Weighting::Noise(None), Some(n)) = (settings.weighting, noise)
+            {
+                let fitted = residuals.unpack(&x)?;
+                let model = NoiseModel::new(n, &fitted, settings.field)?;
+                let mut r = vec![0.0; residuals.n_residuals()];
+                residuals.residuals(&x, &mut r)?;
+                match crate::noise::estimate(&model, &residuals, &r, residuals.n_params()) {
+                    Some(est) => {
+                        noise_notes.push(format!(
+                            "{name}: noise estimated from the residuals: sigma_g = {:.3e}, sigma_m = {:.3e} (raw units per component)",
+                            est.sigma_g, est.sigma_m
+                        ));
+                        noise = Some(est);
+                    }
+                    None => noise_notes.push(format!(
+                        "{name}: too few rows to estimate the noise: the weights assume equal relative noise"
+                    )),
+                }
+            }
+        }
+        *probe = residuals.unpack(&x)?;
+        temperature = residuals.unpack_temperature(&x)?;
         // the solution vector itself: re-packing the probe is not always possible (an
         // `axes` fit may rotate a sensitive axis past 90 degrees along a gauge direction)
         solution.extend_from_slice(&x);
@@ -206,6 +292,7 @@ pub fn run_from(
     let whole = AngleResiduals {
         fixed: probe,
         physics,
+        physics_on: settings.physics_on,
         temperature,
         ..whole
     };
@@ -230,6 +317,7 @@ pub fn run_from(
     } else {
         None
     };
+    warnings.extend(noise_notes);
     for s in &stages {
         if !s.success {
             warnings.push(format!("{} did not converge: {}", s.stage, s.status));
@@ -256,4 +344,9 @@ pub fn run_from(
             warnings,
         },
     })
+}
+
+/// The mean of a gain matrix's diagonal (the sensor's scale).
+fn mean_gain(k: &nalgebra::Matrix3<f64>) -> f64 {
+    k.trace().abs() / 3.0
 }

@@ -10,9 +10,10 @@
 use crate::error::{Error, Result};
 use crate::method::{InitialGuess, Method, Objective};
 use crate::method_i::MethodI;
+use crate::noise::SensorNoise;
 pub use crate::rbf_comp::{RbfDesign, RbfInput};
-use crate::sensor_fit::SensorFitSettings;
-use model::{Parameterisation, TemperatureOrder};
+use crate::sensor_fit::{SensorFitSettings, Weighting};
+use model::{Parameterisation, PhysicsOn, TemperatureOrder};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
@@ -29,11 +30,19 @@ pub enum MethodKind {
     Rbf,
     /// Vector calibration (stand attitudes known): linear least squares on the readings.
     Vector,
+    /// Angle-and-invariant calibration (INC and AZ recorded, no toolface).
+    Invariant,
 }
 
 impl MethodKind {
     /// All kinds.
-    pub const ALL: [MethodKind; 4] = [Self::Trr, Self::Sqp, Self::Rbf, Self::Vector];
+    pub const ALL: [MethodKind; 5] = [
+        Self::Trr,
+        Self::Sqp,
+        Self::Rbf,
+        Self::Vector,
+        Self::Invariant,
+    ];
 
     /// Its name in files and on the command line.
     pub fn name(self) -> &'static str {
@@ -42,6 +51,7 @@ impl MethodKind {
             Self::Sqp => "sqp",
             Self::Rbf => "rbf",
             Self::Vector => "vector",
+            Self::Invariant => "invariant",
         }
     }
 }
@@ -60,7 +70,7 @@ impl FromStr for MethodKind {
             .find(|k| k.name() == s)
             .ok_or_else(|| {
                 Error::Invalid(format!(
-                    "unknown method `{s}`: expected one of trr, sqp, rbf, vector"
+                    "unknown method `{s}`: expected one of trr, sqp, rbf, vector, invariant"
                 ))
             })
     }
@@ -121,6 +131,41 @@ macro_rules! named_enum {
     };
 }
 
+/// How Method I weights its residual rows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RowWeights {
+    /// As the objective writes them (the paper's): the default.
+    #[default]
+    Unit,
+    /// Each row by the inverse of its standard deviation under the sensor noise
+    /// (`sigma_g`, `sigma_m`, or estimated from the residuals).
+    Noise,
+}
+
+/// Which training set carries the magnitude and dip rows of Method I.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ConstraintsOn {
+    /// The azimuth set (the tilt set when the objective has no azimuth set): the default.
+    #[default]
+    Azimuth,
+    /// The tilt set.
+    Tilt,
+    /// Both.
+    Both,
+}
+
+impl From<ConstraintsOn> for PhysicsOn {
+    fn from(c: ConstraintsOn) -> Self {
+        match c {
+            ConstraintsOn::Azimuth => PhysicsOn::Azimuth,
+            ConstraintsOn::Tilt => PhysicsOn::Tilt,
+            ConstraintsOn::Both => PhysicsOn::Both,
+        }
+    }
+}
+
 /// The least-squares algorithm of Method I.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -137,6 +182,12 @@ pub enum Algorithm {
 
 named_enum!(Algorithm, "algorithm", [Algorithm::Auto => "auto", Algorithm::Trf => "trf", Algorithm::Lm => "lm"]);
 named_enum!(Start, "start", [Start::Trr => "trr", Start::Naive => "naive"]);
+named_enum!(RowWeights, "row weighting", [RowWeights::Unit => "unit", RowWeights::Noise => "noise"]);
+named_enum!(ConstraintsOn, "training set", [
+    ConstraintsOn::Azimuth => "azimuth",
+    ConstraintsOn::Tilt => "tilt",
+    ConstraintsOn::Both => "both",
+]);
 named_enum!(LossName, "loss", [
     LossName::Linear => "linear",
     LossName::SoftL1 => "soft-l1",
@@ -161,6 +212,13 @@ pub struct Site {
     pub dip_deg: f64,
     /// Compute the identifiability report (an SVD per fit: off in Monte-Carlo loops).
     pub identify: bool,
+}
+
+impl Site {
+    /// The earth field (B, DIP) of the site.
+    pub fn field(&self) -> model::EarthField {
+        model::EarthField::from_degrees(self.b, self.dip_deg)
+    }
 }
 
 impl Default for Site {
@@ -214,6 +272,20 @@ pub struct TrrSpec {
     /// Temperature terms to fit: `none` (default), `linear`, `quadratic`.
     #[serde(default)]
     pub temperature: TemperatureOrder,
+    /// Row weighting: `unit` (default) or `noise`.
+    #[serde(default)]
+    pub row_weights: RowWeights,
+    /// Accelerometer noise, raw units per component, for `row_weights = "noise"` (absent:
+    /// estimated from the residuals).
+    #[serde(default)]
+    pub sigma_g: Option<f64>,
+    /// Magnetometer noise, raw units per component (see `sigma_g`).
+    #[serde(default)]
+    pub sigma_m: Option<f64>,
+    /// Which training set carries the magnitude and dip rows: `azimuth` (default), `tilt`
+    /// or `both`.
+    #[serde(default)]
+    pub constraints_on: ConstraintsOn,
 }
 
 /// Method II settings (`method = "sqp"`).
@@ -288,6 +360,34 @@ pub struct VectorSpec {
     pub param: Parameterisation,
 }
 
+/// Angle-and-invariant calibration settings (`method = "invariant"`): the stand records
+/// INC and AZ, not the toolface.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InvariantSpec {
+    /// Parameterisation.
+    #[serde(default = "default_param")]
+    pub param: Parameterisation,
+    /// Accelerometer noise, raw units per component (absent: estimated from the residuals).
+    #[serde(default)]
+    pub sigma_g: Option<f64>,
+    /// Magnetometer noise, raw units per component (absent: estimated).
+    #[serde(default)]
+    pub sigma_m: Option<f64>,
+    /// Tolerance (ftol = xtol = gtol).
+    #[serde(default)]
+    pub tol: Option<f64>,
+    /// Evaluation budget.
+    #[serde(default)]
+    pub max_nfev: Option<usize>,
+    /// Initial guess.
+    #[serde(default)]
+    pub initial: InitialGuess,
+    /// Temperature terms to fit: `none` (default), `linear`, `quadratic`.
+    #[serde(default)]
+    pub temperature: TemperatureOrder,
+}
+
 /// A fully specified method: one variant per method, tagged by `method`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "method", rename_all = "lowercase")]
@@ -300,6 +400,8 @@ pub enum MethodSpec {
     Rbf(RbfSpec),
     /// Vector calibration.
     Vector(VectorSpec),
+    /// Angle-and-invariant calibration.
+    Invariant(InvariantSpec),
 }
 
 fn default_objective() -> Objective {
@@ -334,6 +436,10 @@ impl TrrSpec {
             dip_weight: 0.0,
             initial: InitialGuess::default(),
             temperature: TemperatureOrder::None,
+            row_weights: RowWeights::Unit,
+            sigma_g: None,
+            sigma_m: None,
+            constraints_on: ConstraintsOn::Azimuth,
         }
     }
 
@@ -448,6 +554,24 @@ fn check_sensor_model(
     check_positive("initial.km", initial.km)
 }
 
+/// The noise of `sigma_g`, `sigma_m`: both given (positive), or neither (estimated).
+fn check_noise(sigma_g: Option<f64>, sigma_m: Option<f64>) -> Result<Option<SensorNoise>> {
+    match (sigma_g, sigma_m) {
+        (None, None) => Ok(None),
+        (Some(g), Some(m)) => {
+            check_positive("sigma_g", g)?;
+            check_positive("sigma_m", m)?;
+            Ok(Some(SensorNoise {
+                sigma_g: g,
+                sigma_m: m,
+            }))
+        }
+        _ => Err(Error::Invalid(
+            "sigma_g and sigma_m go together: give both (the raw noise of each sensor) or neither (estimated from the residuals)".into(),
+        )),
+    }
+}
+
 fn physics(site: &Site, magnitude_weight: f64, dip_weight: f64) -> Option<model::Physics> {
     (magnitude_weight > 0.0 || dip_weight > 0.0).then_some(model::Physics {
         b: site.b,
@@ -465,6 +589,7 @@ impl MethodSpec {
             Self::Sqp(_) => MethodKind::Sqp,
             Self::Rbf(_) => MethodKind::Rbf,
             Self::Vector(_) => MethodKind::Vector,
+            Self::Invariant(_) => MethodKind::Invariant,
         }
     }
 
@@ -474,7 +599,7 @@ impl MethodSpec {
         match self {
             Self::Trr(s) => Some(s.objective),
             Self::Sqp(s) => Some(s.objective),
-            Self::Rbf(_) | Self::Vector(_) => None,
+            Self::Rbf(_) | Self::Vector(_) | Self::Invariant(_) => None,
         }
     }
 
@@ -484,7 +609,21 @@ impl MethodSpec {
             Self::Trr(s) => Some(s.param),
             Self::Sqp(s) => Some(s.param),
             Self::Vector(s) => Some(s.param),
+            Self::Invariant(s) => Some(s.param),
             Self::Rbf(_) => None,
+        }
+    }
+
+    /// The parameter directions its fit never determines by construction (the gauges of
+    /// docs/MODEL.md section 2), for the methods that report identifiability (`None`:
+    /// RBF, vector, two-stage).
+    pub fn known_gauges(&self) -> Option<usize> {
+        use crate::method::known_gauges;
+        match self {
+            Self::Trr(t) => known_gauges(t.objective, t.param, t.magnitude_weight > 0.0),
+            Self::Sqp(q) => known_gauges(q.objective, q.param, q.magnitude_weight > 0.0),
+            Self::Invariant(s) => known_gauges(Objective::Joint, s.param, true),
+            Self::Rbf(_) | Self::Vector(_) => None,
         }
     }
 
@@ -521,6 +660,7 @@ impl MethodSpec {
                 if s.cv { " cv" } else { "" }
             ),
             Self::Vector(s) => format!("vector {}", s.param),
+            Self::Invariant(s) => format!("invariant {}", s.param),
         }
     }
 
@@ -529,6 +669,12 @@ impl MethodSpec {
         match self {
             Self::Trr(s) => {
                 check_positive("f_scale_deg", s.f_scale_deg)?;
+                let noise = check_noise(s.sigma_g, s.sigma_m)?;
+                if noise.is_some() && s.row_weights == RowWeights::Unit {
+                    return Err(Error::Invalid(
+                        "sigma_g and sigma_m are the noise of row_weights = \"noise\": with unit weights they would be ignored".into(),
+                    ));
+                }
                 check_sensor_model(
                     s.tol,
                     s.joint_weights,
@@ -559,6 +705,14 @@ impl MethodSpec {
                 Ok(())
             }
             Self::Vector(_) => Ok(()),
+            Self::Invariant(s) => {
+                if let Some(t) = s.tol {
+                    check_positive("tol", t)?;
+                }
+                check_noise(s.sigma_g, s.sigma_m)?;
+                check_positive("initial.kg", s.initial.kg)?;
+                check_positive("initial.km", s.initial.km)
+            }
         }
     }
 
@@ -575,6 +729,12 @@ impl MethodSpec {
                     identify: site.identify,
                     physics: physics(site, s.magnitude_weight, s.dip_weight),
                     temperature: s.temperature,
+                    physics_on: s.constraints_on.into(),
+                    weighting: match s.row_weights {
+                        RowWeights::Unit => Weighting::Unit,
+                        RowWeights::Noise => Weighting::Noise(check_noise(s.sigma_g, s.sigma_m)?),
+                    },
+                    field: site.field(),
                 },
                 options: s.options()?,
             })),
@@ -599,6 +759,9 @@ impl MethodSpec {
                         identify: site.identify,
                         physics: physics(site, s.magnitude_weight, s.dip_weight),
                         temperature: s.temperature,
+                        physics_on: PhysicsOn::Azimuth,
+                        weighting: Weighting::Unit,
+                        field: site.field(),
                     },
                     options: options.check()?,
                     start: match s.start {
@@ -606,6 +769,24 @@ impl MethodSpec {
                         Start::Naive => crate::method_ii::StartFrom::Naive,
                     },
                     trr_options,
+                }))
+            }
+            Self::Invariant(s) => {
+                let mut options = trr::Options::default().method(trr::Method::Auto);
+                if let Some(t) = s.tol {
+                    options = options.tol(t);
+                }
+                if let Some(n) = s.max_nfev {
+                    options = options.max_nfev(n);
+                }
+                Ok(Box::new(crate::invariant::InvariantMethod {
+                    param: s.param,
+                    field: site.field(),
+                    noise: check_noise(s.sigma_g, s.sigma_m)?,
+                    initial: s.initial,
+                    temperature: s.temperature,
+                    identify: site.identify,
+                    options: options.check()?,
                 }))
             }
             Self::Vector(s) => Ok(Box::new(crate::vector::VectorMethod {

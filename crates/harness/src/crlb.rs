@@ -2,9 +2,11 @@
 //! |error| of an efficient calibration, averaged over the cell's simulated stands (the same
 //! trial seeds as the methods, so the bound and the methods see the same stands).
 //!
-//! The bound is the vector-model bound of crates/bound with the stand's attitudes known
-//! (toolface recorded) and the dip known, in the paper's `symmetric` parameterisation; the
-//! stand's reference-angle errors are ignored (they are zero in the paper scenario).
+//! The bound is the vector-model bound of crates/bound with the dip known, in the paper's
+//! `symmetric` parameterisation, with the stand's attitudes known (toolface recorded) and,
+//! for both training sets, also with the toolface free (the stand records INC and AZ
+//! only); the stand's reference-angle errors are ignored (they are zero in the paper
+//! scenario).
 
 use crate::error::{Error, Result};
 use crate::plan::{Cell, Plan};
@@ -29,11 +31,22 @@ pub enum DataSet {
     Azimuth,
     /// Both training sets.
     Both,
+    /// Both training sets, the stand recording INC and AZ but not the toolface (one free
+    /// toolface per position).
+    BothToolfaceFree,
 }
 
+/// The bounds of a cell: one per [`DataSet`], in [`DataSet::ALL`]'s order.
+pub type CellBounds = [SetBound; 4];
+
 impl DataSet {
-    /// All three.
-    pub const ALL: [DataSet; 3] = [Self::Tilt, Self::Azimuth, Self::Both];
+    /// All of them.
+    pub const ALL: [DataSet; 4] = [
+        Self::Tilt,
+        Self::Azimuth,
+        Self::Both,
+        Self::BothToolfaceFree,
+    ];
 
     /// The row label in tables.
     pub fn label(self) -> &'static str {
@@ -41,15 +54,26 @@ impl DataSet {
             Self::Tilt => "CRLB (tilt set)",
             Self::Azimuth => "CRLB (azimuth set)",
             Self::Both => "CRLB (both sets)",
+            Self::BothToolfaceFree => "CRLB (both sets, toolface free)",
+        }
+    }
+
+    /// Whether the stand's toolface is an unknown of this bound.
+    pub fn toolface(self) -> Toolface {
+        match self {
+            Self::BothToolfaceFree => Toolface::Free,
+            _ => Toolface::Known,
         }
     }
 
     /// The training data a method fits: tilt-only objectives the tilt set, azimuth-only and
     /// RBF (trained on the azimuth set) the azimuth set, joint, two-stage and the vector
-    /// calibration both.
+    /// calibration both, the angle-and-invariant calibration both with the toolface free.
     pub fn of(spec: &calib::MethodSpec) -> DataSet {
-        if let calib::MethodSpec::Vector(_) = spec {
-            return Self::Both;
+        match spec {
+            calib::MethodSpec::Vector(_) => return Self::Both,
+            calib::MethodSpec::Invariant(_) => return Self::BothToolfaceFree,
+            _ => {}
         }
         match spec.objective() {
             Some(Objective::Tilt) => Self::Tilt,
@@ -84,7 +108,7 @@ fn mean(v: &[Option<f64>]) -> Option<f64> {
 }
 
 /// The bounds of a cell, per data set, averaged over `trials` stands.
-pub fn cell_bounds(plan: &Plan, cell: &Cell, trials: usize) -> Result<[SetBound; 3]> {
+pub fn cell_bounds(plan: &Plan, cell: &Cell, trials: usize) -> Result<CellBounds> {
     let sc = &cell.scenario;
     let sim = Simulator::new(sc).map_err(|cause| Error::Simulator {
         context: format!("{}: {}", plan.source, cell.describe()),
@@ -93,7 +117,7 @@ pub fn cell_bounds(plan: &Plan, cell: &Cell, trials: usize) -> Result<[SetBound;
     let field = EarthField::from_degrees(sc.b, sc.dip_deg);
     let att =
         |s: &simulator::Stand| -> Vec<Attitude> { s.positions.iter().map(|p| p.truth).collect() };
-    let per_trial: Vec<[[Option<f64>; 4]; 3]> = (0..trials)
+    let per_trial: Vec<[[Option<f64>; 4]; 4]> = (0..trials)
         .into_par_iter()
         .map(|t| {
             let tr = sim.trial(plan.trial_seed(t));
@@ -103,13 +127,15 @@ pub fn cell_bounds(plan: &Plan, cell: &Cell, trials: usize) -> Result<[SetBound;
                 let s = match d {
                     DataSet::Tilt => stand(&tr.train_tilt),
                     DataSet::Azimuth => stand(&tr.train_azimuth),
-                    DataSet::Both => stand(&tr.train_tilt).concat(&stand(&tr.train_azimuth)),
+                    DataSet::Both | DataSet::BothToolfaceFree => {
+                        stand(&tr.train_tilt).concat(&stand(&tr.train_azimuth))
+                    }
                 };
                 let Ok(f) = bound::fisher(
                     &s,
                     &tr.truth,
                     Parameterisation::Symmetric,
-                    Toolface::Known,
+                    d.toolface(),
                     false,
                 ) else {
                     return [None; 4];

@@ -53,7 +53,10 @@ pub fn reference(spec: &MethodSpec) -> Option<PaperRow> {
                 .then_some(RBF)
         }
         MethodSpec::Trr(t) => {
-            if t.param != Parameterisation::Symmetric || t.loss != LossName::Linear {
+            if t.param != Parameterisation::Symmetric
+                || t.loss != LossName::Linear
+                || t.row_weights != calib::spec::RowWeights::Unit
+            {
                 return None;
             }
             match t.objective {
@@ -62,7 +65,7 @@ pub fn reference(spec: &MethodSpec) -> Option<PaperRow> {
                 _ => None,
             }
         }
-        MethodSpec::Vector(_) => None,
+        MethodSpec::Vector(_) | MethodSpec::Invariant(_) => None,
         MethodSpec::Sqp(q) => {
             if q.param != Parameterisation::Symmetric {
                 return None;

@@ -87,7 +87,9 @@ impl MethodPlan {
 #[derive(Debug, Clone, Default, PartialEq)]
 #[cfg_attr(feature = "cli", derive(clap::Args))]
 pub struct MethodFlags {
-    /// The method: trr (Method I, least squares), sqp (Method II, minimax) or rbf.
+    /// The method: trr (Method I, least squares), sqp (Method II, minimax), rbf, vector
+    /// (stand attitudes known, toolface recorded) or invariant (INC and AZ recorded, no
+    /// toolface: angles, magnitudes and dip, noise-weighted).
     #[cfg_attr(feature = "cli", arg(long, default_value = "trr", value_parser = parse::<calib::MethodKind>))]
     pub method: Option<calib::MethodKind>,
     /// Label in tables.
@@ -127,6 +129,20 @@ pub struct MethodFlags {
     /// Temperature terms of a sensor-model fit: none, linear, quadratic (needs temp_c).
     #[cfg_attr(feature = "cli", arg(long, value_parser = parse::<model::TemperatureOrder>))]
     pub temperature: Option<model::TemperatureOrder>,
+    /// Row weighting of Method I: unit (the paper's) or noise (each row by the inverse of
+    /// its standard deviation under the sensor noise).
+    #[cfg_attr(feature = "cli", arg(long, value_parser = parse::<calib::spec::RowWeights>))]
+    pub row_weights: Option<calib::spec::RowWeights>,
+    /// Accelerometer noise, raw units per component, for noise weights and the invariant
+    /// method (with --sigma-m; absent: estimated from the residuals).
+    #[cfg_attr(feature = "cli", arg(long, allow_negative_numbers = true))]
+    pub sigma_g: Option<f64>,
+    /// Magnetometer noise, raw units per component (see --sigma-g).
+    #[cfg_attr(feature = "cli", arg(long, allow_negative_numbers = true))]
+    pub sigma_m: Option<f64>,
+    /// Which training set carries Method I's magnitude and dip rows: azimuth, tilt, both.
+    #[cfg_attr(feature = "cli", arg(long, value_parser = parse::<calib::spec::ConstraintsOn>))]
+    pub constraints_on: Option<calib::spec::ConstraintsOn>,
     /// RBF input variant: angles (a) or sensors (b).
     #[cfg_attr(feature = "cli", arg(long, value_parser = parse::<calib::spec::RbfInput>))]
     pub rbf_input: Option<calib::spec::RbfInput>,
@@ -190,6 +206,13 @@ impl MethodFlags {
         );
         put("dip_weight", self.dip_weight.map(toml::Value::Float));
         put("temperature", s(self.temperature.map(|x| x.name().into())));
+        put("row_weights", s(self.row_weights.map(|x| x.name().into())));
+        put("sigma_g", self.sigma_g.map(toml::Value::Float));
+        put("sigma_m", self.sigma_m.map(toml::Value::Float));
+        put(
+            "constraints_on",
+            s(self.constraints_on.map(|x| x.name().into())),
+        );
         put("rbf_input", s(self.rbf_input.map(|x| x.name().into())));
         put("rbf_design", s(self.rbf_design.map(|x| x.name().into())));
         put("spread", self.spread.map(toml::Value::Float));

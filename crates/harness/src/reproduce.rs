@@ -31,13 +31,14 @@ struct TrialStats {
 fn bound_section(
     methods: &[PreparedMethod],
     mc: &[Vec<TrialStats>],
-    bounds: &[crate::crlb::SetBound; 3],
+    bounds: &crate::crlb::CellBounds,
 ) -> String {
     let mut md = String::from(
         "\n## The Cramer-Rao bound and each method's efficiency\n\nThe bound: the expected mean |error| of an efficient calibration from each training data set \
-(vector observation model, stand attitudes and dip known, symmetric parameterisation; averaged over the first 200 of the same simulated stands as the methods). \
+(vector observation model, dip known, symmetric parameterisation; stand attitudes known, and for both sets also with the toolface free, as a stand that records only INC and AZ; \
+averaged over the first 200 of the same simulated stands as the methods). \
 Efficiency = bound / the method's mean error (mean over the converged trials) on its own data set: tilt-only methods against the tilt set, azimuth-only and RBF \
-against the azimuth set, joint and two-stage against both; 1 = efficient.\n\n",
+against the azimuth set, joint, two-stage and vector calibration against both, the angle-and-invariant calibration against both with the toolface free; 1 = efficient.\n\n",
     );
     let mut t = Table::new(&[
         "data set",

@@ -360,8 +360,16 @@ pub fn default_fit_cost(spec: &MethodSpec) -> f64 {
         MethodSpec::Vector(_) => 0.1,
         MethodSpec::Trr(s) => {
             let loss = if s.loss == LossName::Linear { 1.0 } else { 1.5 };
-            trr(s.objective) * param(s.param) * loss
+            // noise weights: two passes
+            let passes = if s.row_weights == calib::spec::RowWeights::Unit {
+                1.0
+            } else {
+                2.0
+            };
+            trr(s.objective) * param(s.param) * loss * passes
         }
+        // two passes of a joint-sized problem with five rows per position
+        MethodSpec::Invariant(s) => 2.0 * trr(Joint) * param(s.param),
         MethodSpec::Sqp(s) => {
             let start = if s.start_spec().is_some() {
                 trr(s.objective)

@@ -304,7 +304,7 @@ fn summary_md(
     exp: &Plan,
     axes: &AxisColumns,
     summary: &[SummaryRow],
-    bounds: &[[crlb::SetBound; 3]],
+    bounds: &[crlb::CellBounds],
 ) -> String {
     let trials = exp.trials;
     let labels: Vec<String> = exp.methods.iter().map(|m| m.label.clone()).collect();
@@ -316,7 +316,7 @@ percentile of that statistic over the converged trials, each with a 95% percenti
 interval in brackets ({} resamples, fixed seed). `ok` counts converged trials; failed fits \
 and non-converged solves are counted and left out of every average; `terminations` counts \
 each solver's reason for stopping. `CRLB` rows: the Cramer-Rao bound of each training data set \
-(vector model, stand attitudes known, averaged over the first 200 of the same stands); `efficiency` = bound / \
+(vector model, stand attitudes known; for both sets also with the toolface free; averaged over the first 200 of the same stands); `efficiency` = bound / \
 mean error of the method's own data set (1 = efficient).\n\n",
         exp.name,
         if exp.description.trim().is_empty() {
@@ -444,7 +444,7 @@ fn figures(
     cells: &[Cell],
     methods: &[String],
     summary: &[SummaryRow],
-    bounds: &[[crlb::SetBound; 3]],
+    bounds: &[crlb::CellBounds],
 ) -> Result<usize> {
     let Some(sweep) = &exp.sweep else {
         return Ok(0);

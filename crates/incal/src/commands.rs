@@ -245,7 +245,7 @@ pub fn bound(a: &BoundArgs) -> Result<()> {
     let mut out = std::io::stdout().lock();
     writeln!(
         out,
-        "Expected mean |error| (deg) of an efficient calibration, averaged over {} simulated stands of {} (vector model, stand attitudes and dip known, symmetric parameterisation):\n",
+        "Expected mean |error| (deg) of an efficient calibration, averaged over {} simulated stands of {} (vector model, dip known, symmetric parameterisation; stand attitudes known, or the toolface free where the row says so):\n",
         plan.trials,
         a.experiment.display()
     )?;
@@ -672,15 +672,12 @@ pub fn calibrate(a: &CalibrateArgs) -> Result<()> {
         ))
         .into());
     }
-    if let (Some(id), Some(objective), Some(param)) =
-        (&r.identifiability, plan.spec.objective(), plan.spec.param())
-    {
-        let magnitude = match &plan.spec {
-            calib::MethodSpec::Trr(t) => t.magnitude_weight > 0.0,
-            calib::MethodSpec::Sqp(q) => q.magnitude_weight > 0.0,
-            calib::MethodSpec::Rbf(_) | calib::MethodSpec::Vector(_) => false,
-        };
-        if let Some(g) = calib::method::known_gauges(objective, param, magnitude)
+    if let Some(id) = &r.identifiability {
+        let objective = plan
+            .spec
+            .objective()
+            .map_or_else(|| plan.spec.kind().to_string(), |o| o.to_string());
+        if let Some(g) = plan.spec.known_gauges()
             && id.rank + g < id.n_params
         {
             return Err(FitRejected(format!(

@@ -15,7 +15,7 @@ pub use attitude::{
 };
 pub use error::{Error, Result};
 pub use param::{Parameterisation, PreparedSensor};
-pub use residual::{AngleResiduals, Free, Observation, Physics};
+pub use residual::{AngleResiduals, Free, Observation, Physics, PhysicsOn, Row, RowKind, RowSet};
 pub use sensor::{Corrector, ProbeErrors, SensorErrors};
 pub use shot::{BodyAxis, Shot};
 pub use temperature::{

@@ -126,6 +126,67 @@ pub struct AngleResiduals<'a> {
     /// sensor's `(K0, O0)`; its coefficients are those of the sensors that are not free.
     /// Every position then needs its `temp_c`.
     pub temperature: Option<TemperatureModel>,
+    /// Which positions carry the physics rows (default: the azimuth set).
+    pub physics_on: PhysicsOn,
+    /// A weight per residual row (length [`Self::n_residuals`]), multiplying the row after
+    /// `w_tilt`, `w_azimuth` and the physics weights (`None`: all 1). Per-row weights from
+    /// the sensor noise make each row's standard deviation one (calib's row weights).
+    pub row_weights: Option<&'a [f64]>,
+}
+
+/// Which positions carry the physics rows of an [`AngleResiduals`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PhysicsOn {
+    /// The azimuth set (the tilt set when there is no azimuth set): the default.
+    #[default]
+    Azimuth,
+    /// The tilt set only.
+    Tilt,
+    /// Both sets (tilt positions first; once when the two are the same slice).
+    Both,
+}
+
+/// The quantity a residual row measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RowKind {
+    /// `T - T0`, radians.
+    Inclination,
+    /// `wrap(A - A0)`, radians.
+    Azimuth,
+    /// `|G| - 1`.
+    GravityMagnitude,
+    /// `(|M| - B) / B`.
+    FieldMagnitude,
+    /// `asin(G.M / (|G| |M|)) - DIP`, radians.
+    Dip,
+    /// A temperature gauge row (not a measurement).
+    TemperatureGauge,
+}
+
+/// Which training set a row's position is in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RowSet {
+    /// The tilt set.
+    Tilt,
+    /// The azimuth set.
+    Azimuth,
+}
+
+/// One residual row: what it measures, whose position, and its own weight.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Row {
+    /// The quantity.
+    pub kind: RowKind,
+    /// The set of its position.
+    pub set: RowSet,
+    /// The index of its position in that set (of the gauge row, for gauge rows).
+    pub index: usize,
+    /// The row's weight before any per-row weight (`w_tilt`, `w_azimuth`, `w_magnitude`,
+    /// `w_dip`; the field-magnitude row's `1 / B` is part of its quantity).
+    pub weight: f64,
 }
 
 /// Physical constraints a fit may add as residual rows, one set per position of the
@@ -159,6 +220,8 @@ impl<'a> AngleResiduals<'a> {
             w_azimuth: 1.0,
             physics: None,
             temperature: None,
+            physics_on: PhysicsOn::Azimuth,
+            row_weights: None,
         }
     }
 
@@ -174,6 +237,8 @@ impl<'a> AngleResiduals<'a> {
             w_azimuth: 1.0,
             physics: None,
             temperature: None,
+            physics_on: PhysicsOn::Azimuth,
+            row_weights: None,
         }
     }
 
@@ -208,7 +273,7 @@ impl<'a> AngleResiduals<'a> {
     pub fn n_residuals(&self) -> usize {
         self.tilt.len()
             + self.azimuth.len()
-            + self.physics_rows() * self.physics_positions().len()
+            + self.physics_rows() * self.n_physics_positions()
             + self.gauge_rows()
     }
 
@@ -226,13 +291,22 @@ impl<'a> AngleResiduals<'a> {
         per * if self.free == Free::Both { 2 } else { 1 }
     }
 
-    /// Positions that carry the physics rows.
-    fn physics_positions(&self) -> &'a [Observation] {
-        if self.azimuth.is_empty() {
-            self.tilt
-        } else {
-            self.azimuth
+    /// Positions that carry the physics rows, as [`Self::physics_on`] says (the tilt set
+    /// when there is no azimuth set; tilt positions first).
+    fn physics_positions(&self) -> (&'a [Observation], &'a [Observation]) {
+        let same = std::ptr::eq(self.tilt, self.azimuth);
+        match self.physics_on {
+            _ if self.azimuth.is_empty() => (&[], self.tilt),
+            PhysicsOn::Tilt => (self.tilt, &[]),
+            PhysicsOn::Both if !same => (self.tilt, self.azimuth),
+            PhysicsOn::Azimuth | PhysicsOn::Both => (&[], self.azimuth),
         }
+    }
+
+    /// Number of positions carrying physics rows.
+    fn n_physics_positions(&self) -> usize {
+        let (a, b) = self.physics_positions();
+        a.len() + b.len()
     }
 
     /// Physics rows per position: |G| (when the accelerometer is free), |M| and dip (when
@@ -247,6 +321,74 @@ impl<'a> AngleResiduals<'a> {
                     + usize::from(mag && ph.w_magnitude != 0.0)
                     + usize::from(mag && ph.w_dip != 0.0)
             }
+        }
+    }
+
+    /// What each residual row is, in row order: the quantity, the position it belongs to
+    /// and the row's own weight (`w_tilt`, `w_azimuth`, or the physics weight). Calib
+    /// computes each row's standard deviation from the sensor noise with it.
+    pub fn rows(&self) -> Vec<Row> {
+        let mut v = Vec::with_capacity(self.n_residuals());
+        v.extend((0..self.tilt.len()).map(|i| Row {
+            kind: RowKind::Inclination,
+            set: RowSet::Tilt,
+            index: i,
+            weight: self.w_tilt,
+        }));
+        v.extend((0..self.azimuth.len()).map(|i| Row {
+            kind: RowKind::Azimuth,
+            set: RowSet::Azimuth,
+            index: i,
+            weight: self.w_azimuth,
+        }));
+        if let Some(ph) = self.physics {
+            let use_acc = self.free != Free::Mag && ph.w_magnitude != 0.0;
+            let use_mag = self.free != Free::Acc && ph.w_magnitude != 0.0;
+            let use_dip = self.free != Free::Acc && ph.w_dip != 0.0;
+            let (first, second) = self.physics_positions();
+            let second_set = if self.azimuth.is_empty() {
+                RowSet::Tilt
+            } else {
+                RowSet::Azimuth
+            };
+            // (with `physics_on = tilt` the rows are all in `first`, `second` is empty)
+            let positions = (0..first.len())
+                .map(|i| (RowSet::Tilt, i))
+                .chain((0..second.len()).map(|i| (second_set, i)));
+            for (set, index) in positions {
+                for (on, kind, weight) in [
+                    (use_acc, RowKind::GravityMagnitude, ph.w_magnitude),
+                    (use_mag, RowKind::FieldMagnitude, ph.w_magnitude),
+                    (use_dip, RowKind::Dip, ph.w_dip),
+                ] {
+                    if on {
+                        v.push(Row {
+                            kind,
+                            set,
+                            index,
+                            weight,
+                        });
+                    }
+                }
+            }
+        }
+        v.extend((0..self.gauge_rows()).map(|i| Row {
+            kind: RowKind::TemperatureGauge,
+            set: RowSet::Tilt,
+            index: i,
+            weight: 1.0,
+        }));
+        v
+    }
+
+    /// The observation a row (of [`Self::rows`]) belongs to (`None` for a gauge row).
+    pub fn row_position(&self, row: &Row) -> Option<&'a Observation> {
+        if row.kind == RowKind::TemperatureGauge {
+            return None;
+        }
+        match row.set {
+            RowSet::Tilt => self.tilt.get(row.index),
+            RowSet::Azimuth => self.azimuth.get(row.index),
         }
     }
 
@@ -543,7 +685,8 @@ impl<'a> AngleResiduals<'a> {
             let use_acc = self.free != Free::Mag && ph.w_magnitude != 0.0;
             let use_mag = self.free != Free::Acc && ph.w_magnitude != 0.0;
             let use_dip = self.free != Free::Acc && ph.w_dip != 0.0;
-            for (k, o) in self.physics_positions().iter().enumerate() {
+            let (first, second) = self.physics_positions();
+            for (k, o) in first.iter().chain(second).enumerate() {
                 let d = dt(o);
                 let (g, gp) = acc.at(&o.g, d);
                 let (mm, mp) = mag.at(&o.m, d);
@@ -585,6 +728,21 @@ impl<'a> AngleResiduals<'a> {
                             mag.grad(wm, &mm, &mp, 1.0, &mut row[c..c + ns]);
                         }
                     }
+                }
+            }
+        }
+        if let Some(w) = self.row_weights {
+            if w.len() != r.len() {
+                return Err(Error::BufferLength {
+                    what: "row weight",
+                    expected: r.len(),
+                    got: w.len(),
+                });
+            }
+            for (i, wi) in w.iter().enumerate() {
+                r[i] *= wi;
+                if let Some(j) = jac.as_deref_mut() {
+                    j[i * n..(i + 1) * n].iter_mut().for_each(|x| *x *= wi);
                 }
             }
         }

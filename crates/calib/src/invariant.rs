@@ -1,0 +1,123 @@
+//! Angle-and-invariant calibration: the stand records INC and AZ but not the toolface.
+//!
+//! Each position then gives five numbers the unknown toolface does not change: the
+//! inclination and azimuth (against the stand's references), the magnitudes |G| and |M|
+//! (against 1 and B) and the dip angle between the two fields (against DIP). Six reading
+//! components less one unknown toolface leave exactly five, so this estimator uses all the
+//! information the data hold (docs/MODEL.md section 7), where Method I's angle residuals use
+//! one or two of the six. The rows are weighted by the inverse of their standard deviation
+//! under the sensor noise (crate::noise), given or estimated from the residuals, and fitted
+//! by Levenberg-Marquardt on `P_m`, both training sets together.
+//!
+//! Positions with a reference INC below 9 deg (crate::method::AZIMUTH_MIN_INC_DEG, the
+//! paper's rule for azimuth rows) give no azimuth row, only the other four: the azimuth is
+//! ill-defined near vertical and its rows there would carry little weight.
+
+use crate::calibration::Fit;
+use crate::error::{Error, Result};
+use crate::method::{FitData, InitialGuess, Method, Objective};
+use crate::method_i::MethodI;
+use crate::noise::SensorNoise;
+use crate::sensor_fit::{SensorFitSettings, Weighting};
+use model::{EarthField, Observation, Parameterisation, Physics, PhysicsOn, TemperatureOrder};
+
+/// The angle-and-invariant method.
+#[derive(Debug, Clone)]
+pub struct InvariantMethod {
+    /// Parameterisation of each sensor.
+    pub param: Parameterisation,
+    /// The stand's earth field (B, DIP): the magnitude and dip references.
+    pub field: EarthField,
+    /// The raw sensor noise, when known (`None`: estimated from the residuals).
+    pub noise: Option<SensorNoise>,
+    /// Initial guess.
+    pub initial: InitialGuess,
+    /// Temperature terms.
+    pub temperature: TemperatureOrder,
+    /// Compute the identifiability report.
+    pub identify: bool,
+    /// Solver options.
+    pub options: trr::Options,
+}
+
+impl InvariantMethod {
+    /// The method at a stand with field `field`, noise estimated, defaults elsewhere.
+    pub fn new(param: Parameterisation, field: EarthField) -> Self {
+        Self {
+            param,
+            field,
+            noise: None,
+            initial: InitialGuess::default(),
+            temperature: TemperatureOrder::None,
+            identify: true,
+            options: trr::Options::default().method(trr::Method::Auto),
+        }
+    }
+
+    /// The Method I configuration it runs: the joint objective on every position's five
+    /// rows, noise weights.
+    fn method_i(&self) -> MethodI {
+        MethodI {
+            settings: SensorFitSettings {
+                objective: Objective::Joint,
+                param: self.param,
+                initial: self.initial,
+                joint_weights: (1.0, 1.0),
+                identify: self.identify,
+                physics: Some(Physics {
+                    b: self.field.b,
+                    dip: self.field.dip,
+                    w_magnitude: 1.0,
+                    w_dip: 1.0,
+                }),
+                temperature: self.temperature,
+                physics_on: PhysicsOn::Tilt,
+                weighting: Weighting::Noise(self.noise),
+                field: self.field,
+            },
+            options: self.options.clone(),
+        }
+    }
+}
+
+/// The positions of both training sets, once each (a stand file used as both sets counts
+/// once).
+pub fn union(data: &FitData<'_>) -> Vec<Observation> {
+    let same = std::ptr::eq(data.tilt, data.azimuth) || data.tilt == data.azimuth;
+    if same {
+        data.tilt.to_vec()
+    } else {
+        data.tilt.iter().chain(data.azimuth).copied().collect()
+    }
+}
+
+impl Method for InvariantMethod {
+    fn label(&self) -> String {
+        format!("invariant {}", self.param)
+    }
+
+    fn fit(&self, data: &FitData<'_>) -> Result<Fit> {
+        let all = union(data);
+        if all.is_empty() {
+            return Err(Error::MissingData {
+                objective: "invariant".into(),
+                what: "training positions".into(),
+            });
+        }
+        let (tilted, dropped) = crate::method::drop_near_vertical(&all);
+        let mut fit = self.method_i().fit(&FitData {
+            tilt: &all,
+            azimuth: &tilted,
+        })?;
+        fit.report.method = "invariant".into();
+        fit.report.objective = "angles and invariants".into();
+        if dropped > 0 {
+            fit.report.warnings.push(format!(
+                "{dropped} of {} positions with INC < {} deg give no azimuth row",
+                all.len(),
+                crate::method::AZIMUTH_MIN_INC_DEG
+            ));
+        }
+        Ok(fit)
+    }
+}
