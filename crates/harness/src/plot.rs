@@ -36,7 +36,7 @@ const DESC: u32 = 19;
 const TICKS: u32 = 18;
 
 /// Okabe-Ito colours (distinguishable with the common colour-vision deficiencies).
-const PALETTE: [RGBColor; 7] = [
+const PALETTE: [RGBColor; 8] = [
     RGBColor(0, 114, 178),
     RGBColor(213, 94, 0),
     RGBColor(0, 158, 115),
@@ -44,6 +44,7 @@ const PALETTE: [RGBColor; 7] = [
     RGBColor(230, 159, 0),
     RGBColor(86, 180, 233),
     RGBColor(0, 0, 0),
+    RGBColor(128, 128, 128),
 ];
 
 /// Colour `i` of the palette (cycled).

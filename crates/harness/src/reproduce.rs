@@ -38,7 +38,8 @@ fn bound_section(
 (vector observation model, dip known, symmetric parameterisation; stand attitudes known, and for both sets also with the toolface free, as a stand that records only INC and AZ; \
 averaged over the first 200 of the same simulated stands as the methods). \
 Efficiency = bound / the method's mean error (mean over the converged trials) on its own data set: tilt-only methods against the tilt set, azimuth-only and RBF \
-against the azimuth set, joint, two-stage and vector calibration against both, the angle-and-invariant calibration against both with the toolface free; 1 = efficient.\n\n",
+against the azimuth set, joint, two-stage and vector calibration against both, the angle-and-invariant calibration against both with the toolface free; 1 = efficient. \
+In brackets: the 95% percentile-bootstrap interval of the efficiency over the trials (of their mean error; 2,000 resamples, fixed seed).\n\n",
     );
     let mut t = Table::new(&[
         "data set",
@@ -72,10 +73,18 @@ against the azimuth set, joint, two-stage and vector calibration against both, t
         let Some(b) = bounds.iter().find(|b| b.data == d) else {
             continue;
         };
+        // the efficiency with a 95% bootstrap interval of the mean error over the trials
+        // (fixed seed per method and column, so reruns are identical)
         let eff = |clean: bool, angle: usize, bv: Option<f64>| {
-            let iv = mc_interval(mc, i, clean, angle, 0);
-            match (iv, bv) {
-                (Some(iv), Some(bv)) if iv.value > 0.0 => sig(bv / iv.value, 3),
+            let v = mc_values(mc, i, clean, angle, 0);
+            let seed = 0x5eed_0000 + (i as u64) * 4 + 2 * u64::from(clean) + angle as u64;
+            match (stats::bootstrap(&v, stats::Statistic::Mean, seed), bv) {
+                (Some(iv), Some(bv)) if iv.lo > 0.0 => format!(
+                    "{} [{}, {}]",
+                    sig(bv / iv.value, 3),
+                    sig(bv / iv.hi, 3),
+                    sig(bv / iv.lo, 3)
+                ),
                 _ => "-".to_string(),
             }
         };
@@ -327,8 +336,12 @@ fn mc_interval(
     angle: usize,
     stat: usize,
 ) -> Option<stats::Interval> {
-    let v: Vec<f64> = mc
-        .iter()
+    stats::across(&mc_values(mc, i, clean, angle, stat))
+}
+
+/// One statistic of one method's test errors, per converged trial.
+fn mc_values(mc: &[Vec<TrialStats>], i: usize, clean: bool, angle: usize, stat: usize) -> Vec<f64> {
+    mc.iter()
         .filter(|t| t[i].ok)
         .filter_map(|t| {
             if clean {
@@ -338,8 +351,7 @@ fn mc_interval(
             }
         })
         .map(|s| four(&s)[stat])
-        .collect();
-    stats::across(&v)
+        .collect()
 }
 
 fn counts(mc: &[Vec<TrialStats>], i: usize) -> usize {

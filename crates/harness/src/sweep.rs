@@ -534,29 +534,39 @@ fn figures(
                         });
                     }
                 }
-                // the bound of both training sets, dashed
-                let mut bpts: Vec<BandPoint> = gcells
+                // the bound of both training sets, dashed (black); with the toolface free
+                // too (grey) when a method is judged against it
+                let free = exp
+                    .methods
                     .iter()
-                    .filter_map(|c| {
-                        let av = c.values.iter().find(|v| v.axis == a)?;
-                        let y = bounds[c.index][2].of(SETS[s])?;
-                        let x = if numeric {
-                            av.plot
-                        } else {
-                            axis.values.iter().position(|v| v.to_string() == av.value)? as f64
-                        };
-                        Some(BandPoint { x, y, lo: y, hi: y })
-                    })
-                    .collect();
-                if !series.is_empty() && !bpts.is_empty() {
-                    bpts.sort_by(|p, q| p.x.total_cmp(&q.x));
-                    series.push(BandSeries {
-                        label: crlb::DataSet::Both.label().into(),
-                        points: bpts,
-                        dashed: true,
-                        // black, after every method's colour
-                        style: 6,
-                    });
+                    .any(|m| crlb::DataSet::of(&m.spec) == crlb::DataSet::BothToolfaceFree);
+                let mut shown = vec![(crlb::DataSet::Both, 2usize, 6usize)];
+                if free {
+                    shown.push((crlb::DataSet::BothToolfaceFree, 3, 7));
+                }
+                for (data, k, style) in shown {
+                    let mut bpts: Vec<BandPoint> = gcells
+                        .iter()
+                        .filter_map(|c| {
+                            let av = c.values.iter().find(|v| v.axis == a)?;
+                            let y = bounds[c.index][k].of(SETS[s])?;
+                            let x = if numeric {
+                                av.plot
+                            } else {
+                                axis.values.iter().position(|v| v.to_string() == av.value)? as f64
+                            };
+                            Some(BandPoint { x, y, lo: y, hi: y })
+                        })
+                        .collect();
+                    if !series.is_empty() && !bpts.is_empty() {
+                        bpts.sort_by(|p, q| p.x.total_cmp(&q.x));
+                        series.push(BandSeries {
+                            label: data.label().into(),
+                            points: bpts,
+                            dashed: true,
+                            style,
+                        });
+                    }
                 }
                 if series.is_empty() {
                     continue;

@@ -2,7 +2,8 @@
 
 use model::attitude::{Attitude, EarthField, field_probe, gravity_probe};
 use model::{
-    AngleResiduals, Free, Observation, Parameterisation, Physics, ProbeErrors, SensorErrors,
+    AngleResiduals, Free, Observation, Parameterisation, Physics, PhysicsOn, ProbeErrors,
+    SensorErrors,
 };
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use proptest::prelude::*;
@@ -92,16 +93,24 @@ proptest! {
                 Observation::new(truth.acc.apply(&gravity_probe(&att)), truth.mag.apply(&field_probe(&att, &field)), att.inc, att.az)
             }).collect();
             let physics = [None, Some(Physics { b: 1.0, dip: 60f64.to_radians(), w_magnitude: 0.5, w_dip: 2.0 })];
-            for (free, ph) in [Free::Acc, Free::Mag, Free::Both].into_iter().flat_map(|f| physics.map(|p| (f, p))) {
-                let mut res = AngleResiduals::joint(param, &obs, &obs);
+            let on = [PhysicsOn::Azimuth, PhysicsOn::Tilt, PhysicsOn::Both];
+            for ((free, ph), physics_on) in [Free::Acc, Free::Mag, Free::Both].into_iter().flat_map(|f| physics.map(|p| (f, p))).flat_map(|fp| on.into_iter().take(if fp.1.is_some() { 3 } else { 1 }).map(move |o| (fp, o))) {
+                // distinct tilt and azimuth sets, so the three placements of the physics rows differ
+                let mut res = AngleResiduals::joint(param, &obs, &obs[1..]);
                 res.physics = ph;
+                res.physics_on = physics_on;
                 res.free = free;
                 res.fixed = probe;
                 res.w_tilt = 0.7;
                 if free == Free::Mag { res.tilt = &[]; }
+                // per-row weights scale each row and its Jacobian row alike
+                let weights: Vec<f64> = (0..res.n_residuals()).map(|i| 0.5 + 0.25 * (i % 5) as f64).collect();
+                res.row_weights = Some(&weights);
+                prop_assert_eq!(res.rows().len(), res.n_residuals());
                 let p = res.pack(&probe).unwrap();
                 let (m, n) = (res.n_residuals(), res.n_params());
-                if ph.is_some() { prop_assert!(m > res.tilt.len() + res.azimuth.len()); }
+                // (physics rows on the tilt set of a magnetometer-only fit, which has none: no rows)
+                if ph.is_some() && !(free == Free::Mag && physics_on == PhysicsOn::Tilt) { prop_assert!(m > res.tilt.len() + res.azimuth.len()); }
                 let mut r = vec![0.0; m];
                 let mut jac = vec![0.0; m * n];
                 res.residuals_jacobian(&p, &mut r, &mut jac).unwrap();
@@ -300,4 +309,69 @@ fn axes_represents_any_axis_direction() {
     let p = Parameterisation::Axes.pack(&s).unwrap();
     let back = Parameterisation::Axes.unpack(&p);
     assert!((back.k - s.k).amax() < 1e-13, "{:?} vs {:?}", back.k, s.k);
+}
+
+/// The row map says what each row is: its quantity, position and weight match the residual
+/// it labels (tilt rows the inclination error of their position, physics rows |G| - 1,
+/// (|M| - B) / B and the dip error), and `physics_on` places the physics rows on the sets it
+/// names, once per position.
+#[test]
+fn rows_label_every_residual() {
+    use model::{RowKind, RowSet};
+    let field = EarthField::from_degrees(1.0, 60.0);
+    let truth = ProbeErrors {
+        acc: SensorErrors::ideal(1.0),
+        mag: SensorErrors::ideal(1.0),
+    };
+    let obs: Vec<Observation> = [(30.0, 10.0, 5.0), (60.0, 100.0, 50.0), (90.0, 200.0, 95.0)]
+        .iter()
+        .map(|&(i, a, t)| {
+            let att = Attitude::from_degrees(i, a, t);
+            // references off by 0.01 rad, so every angle row is 0.01 (times its weight)
+            Observation::new(
+                truth.acc.apply(&gravity_probe(&att)) * 1.1,
+                truth.mag.apply(&field_probe(&att, &field)),
+                att.inc + 0.01,
+                att.az + 0.01,
+            )
+        })
+        .collect();
+    for (on, n_phys_positions) in [
+        (PhysicsOn::Azimuth, 2),
+        (PhysicsOn::Tilt, 3),
+        (PhysicsOn::Both, 5),
+    ] {
+        let mut res = AngleResiduals::joint(Parameterisation::Symmetric, &obs, &obs[1..]);
+        res.physics = Some(Physics {
+            b: 1.0,
+            dip: 60f64.to_radians(),
+            w_magnitude: 1.0,
+            w_dip: 1.0,
+        });
+        res.physics_on = on;
+        res.fixed = truth;
+        let rows = res.rows();
+        assert_eq!(rows.len(), res.n_residuals());
+        assert_eq!(rows.len(), 3 + 2 + 3 * n_phys_positions, "{on:?}");
+        let p = res.pack(&truth).unwrap();
+        let mut r = vec![0.0; res.n_residuals()];
+        res.residuals(&p, &mut r).unwrap();
+        for (row, v) in rows.iter().zip(&r) {
+            let o = res.row_position(row).unwrap();
+            let expect = match row.kind {
+                // the readings are exact, the references 0.01 rad high
+                RowKind::Inclination | RowKind::Azimuth => -0.01,
+                // |G| = 1.1 (the reading scaled), |M| = B, the dip exact
+                RowKind::GravityMagnitude => 0.1,
+                RowKind::FieldMagnitude | RowKind::Dip => 0.0,
+                RowKind::TemperatureGauge => unreachable!(),
+            };
+            assert!((v - expect).abs() < 1e-9, "{row:?}: {v} vs {expect}");
+            let in_set = match row.set {
+                RowSet::Tilt => obs.iter().any(|x| x == o),
+                RowSet::Azimuth => obs[1..].iter().any(|x| x == o),
+            };
+            assert!(in_set);
+        }
+    }
 }
