@@ -150,29 +150,28 @@ impl Method for RbfMethod {
         if self.cv {
             let scale = input_scale(&x, d);
             let candidates: Vec<f64> = CV_SPREADS.iter().map(|c| c * scale).collect();
-            let mut best: Option<(f64, f64, usize, f64)> = None;
-            let lambdas: &[f64] = if self.design == RbfDesign::Ols {
-                &[0.0]
-            } else {
-                &CV_LAMBDAS
-            };
-            for &lambda in lambdas {
-                let me = RbfMethod {
-                    lambda,
-                    ..self.clone()
-                };
+            // OLS: the spread alone (its output layer has no ridge parameter); otherwise the
+            // spread and lambda together, one kernel eigendecomposition per spread.
+            let (s_best, l_best, idx, score, n_lambdas) = if self.design == RbfDesign::Ols {
                 let sel = rbf::select_spread(
                     &set,
                     &candidates,
                     rbf::CrossValidation::LeaveOneOut,
-                    &me.options(1.0),
+                    &self.options(1.0),
                 )?;
                 let score = sel.scores[sel.best_index].cv_mse;
-                if best.is_none_or(|b| score < b.3) {
-                    best = Some((sel.best_spread, lambda, sel.best_index, score));
-                }
-            }
-            let (s_best, l_best, idx, score) = best.expect("at least one lambda");
+                (sel.best_spread, 0.0, sel.best_index, score, 1)
+            } else {
+                let sel =
+                    rbf::select_spread_lambda(&set, &candidates, &CV_LAMBDAS, &self.options(1.0))?;
+                (
+                    sel.best_spread,
+                    sel.best_lambda,
+                    sel.best_spread_index,
+                    sel.best_cv_mse,
+                    CV_LAMBDAS.len(),
+                )
+            };
             spread = s_best;
             chosen_lambda = l_best;
             start = format!(
@@ -180,7 +179,7 @@ impl Method for RbfMethod {
                 candidates.len(),
                 CV_SPREADS[0],
                 CV_SPREADS[CV_SPREADS.len() - 1],
-                lambdas.len()
+                n_lambdas
             );
             if idx == 0 || idx + 1 == candidates.len() {
                 warnings.push(format!(
@@ -258,4 +257,110 @@ fn input_scale(x: &[f64], d: usize) -> f64 {
         s += (0..n).map(|i| (x[i * d + k] - mean).powi(2)).sum::<f64>() / n as f64;
     }
     s.sqrt().max(f64::MIN_POSITIVE)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use simulator::{Scenario, derive_seed};
+
+    /// The search as it was before the eigendecomposition path: `select_spread` (ridge
+    /// LOO from a QR fit per candidate) once per lambda, a strict comparison across lambdas.
+    /// Returns (spread index, lambda index, every score lambda-major).
+    fn per_candidate_search(set: &rbf::Dataset, candidates: &[f64]) -> (usize, usize, Vec<f64>) {
+        let mut best: Option<(usize, usize, f64)> = None;
+        let mut all = Vec::new();
+        for (li, &lambda) in CV_LAMBDAS.iter().enumerate() {
+            let me = RbfMethod {
+                lambda,
+                cv: true,
+                ..RbfMethod::default()
+            };
+            let sel = rbf::select_spread(
+                set,
+                candidates,
+                rbf::CrossValidation::LeaveOneOut,
+                &me.options(1.0),
+            )
+            .unwrap();
+            all.extend(sel.scores.iter().map(|s| s.cv_mse));
+            let score = sel.scores[sel.best_index].cv_mse;
+            if best.is_none_or(|b| score < b.2) {
+                best = Some((sel.best_index, li, score));
+            }
+        }
+        let (s, l, _) = best.unwrap();
+        (s, l, all)
+    }
+
+    /// On the paper reproduction's trials (experiments/paper.toml: seed 7, trial seed
+    /// `derive_seed(7, [t])`), the cross-validated RBF picks the same (spread, lambda) as the
+    /// per-candidate search, or one whose score by that search is equal within 1e-7
+    /// relative (a tie within rounding: the two closed forms differ by at most 9e-9 relative
+    /// on these trials, where the QR path's leverages lose digits at lambda = 1e-8).
+    fn same_selection_on_paper_trials(trials: std::ops::Range<u64>) {
+        let method = RbfMethod {
+            cv: true,
+            ..RbfMethod::default()
+        };
+        let mut ties = 0;
+        for t in trials.clone() {
+            let trial = Scenario::paper().trial(derive_seed(7, &[t])).unwrap();
+            let obs = trial.train_azimuth.observations();
+            let (x, y, d, q) = method.dataset(&obs);
+            let set = rbf::Dataset::new(&x, &y, obs.len(), d, q).unwrap();
+            let candidates: Vec<f64> = CV_SPREADS.iter().map(|c| c * input_scale(&x, d)).collect();
+            let (s_old, l_old, old_scores) = per_candidate_search(&set, &candidates);
+            let sel =
+                rbf::select_spread_lambda(&set, &candidates, &CV_LAMBDAS, &method.options(1.0))
+                    .unwrap();
+            let ns = candidates.len();
+            let (s_new, l_new) = (sel.best_spread_index, sel.best_lambda_index);
+            if (s_new, l_new) != (s_old, l_old) {
+                let (a, b) = (
+                    old_scores[l_old * ns + s_old],
+                    old_scores[l_new * ns + s_new],
+                );
+                assert!(
+                    (a - b).abs() <= 1e-7 * a,
+                    "trial {t}: eigen path picks spread #{s_new} lambda #{l_new} (QR score {b:e}), the QR path spread #{s_old} lambda #{l_old} ({a:e})"
+                );
+                ties += 1;
+            }
+            // the fit reports the chosen pair
+            let fit = method
+                .fit(&FitData {
+                    tilt: &[],
+                    azimuth: &obs,
+                })
+                .unwrap();
+            assert!(
+                fit.report.start.starts_with(&format!(
+                    "spread {:.4} and lambda {:e}",
+                    sel.best_spread, sel.best_lambda
+                )),
+                "{}",
+                fit.report.start
+            );
+        }
+        eprintln!(
+            "{} trials, {ties} ties resolved differently",
+            trials.end - trials.start
+        );
+    }
+
+    #[test]
+    fn cv_selection_matches_the_per_candidate_search_on_paper_trials() {
+        // three trials in the default (debug) run: the per-candidate search takes seconds
+        // per trial there
+        same_selection_on_paper_trials(0..3);
+    }
+
+    /// All 200 trials of `incal reproduce`; run with
+    /// `cargo test --release -p calib --lib -- --ignored rbf_comp`.
+    #[test]
+    #[ignore = "200 trials of the slow per-candidate search: minutes in a debug build"]
+    fn cv_selection_matches_the_per_candidate_search_on_200_paper_trials() {
+        same_selection_on_paper_trials(0..200);
+    }
 }

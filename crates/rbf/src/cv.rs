@@ -145,63 +145,11 @@ pub fn select_spread(
     };
     let mut scores = Vec::with_capacity(candidates.len());
     for &spread in candidates {
-        let options = base.spread(spread);
-        let attempt = || -> Result<SpreadScore> {
-            Ok(match &folds {
-                Some(f) => SpreadScore {
-                    spread,
-                    cv_mse: held_out_residuals(data, &options, f)?.mse,
-                    method: CvMethod::KFold,
-                },
-                None => {
-                    let closed = match options.design {
-                        Design::Ridge { lambda } if lambda > 0.0 => true,
-                        Design::Ols { .. } => true,
-                        _ => false,
-                    };
-                    let fast = if closed {
-                        match loo_errors(data, &options) {
-                            Ok(e) => Some(e.mse),
-                            Err(Error::LooUndefined { .. } | Error::LooInterpolating { .. }) => {
-                                None
-                            }
-                            Err(e) => return Err(e),
-                        }
-                    } else {
-                        None
-                    };
-                    match fast {
-                        Some(mse) => SpreadScore {
-                            spread,
-                            cv_mse: mse,
-                            method: CvMethod::ClosedFormLoo,
-                        },
-                        None => SpreadScore {
-                            spread,
-                            cv_mse: loo_errors_refit(data, &options)?.mse,
-                            method: CvMethod::RefitLoo,
-                        },
-                    }
-                }
-            })
-        };
-        let score = match attempt() {
-            Ok(score) => score,
-            // A candidate whose design is numerically singular (e.g. OLS with a spread so
-            // wide that the neurons are dependent) cannot be scored: it loses, rather than
-            // aborting the whole selection.
-            Err(Error::LinearAlgebra(_)) => SpreadScore {
-                spread,
-                cv_mse: f64::INFINITY,
-                method: if folds.is_some() {
-                    CvMethod::KFold
-                } else {
-                    CvMethod::RefitLoo
-                },
-            },
-            Err(e) => return Err(e),
-        };
-        scores.push(score);
+        scores.push(score_candidate(
+            data,
+            &base.spread(spread),
+            folds.as_deref(),
+        )?);
     }
     if scores.iter().all(|s| s.cv_mse.is_infinite()) {
         return Err(Error::LinearAlgebra(
@@ -219,6 +167,72 @@ pub fn select_spread(
         best_index,
         scores,
     })
+}
+
+/// The cross-validated score of one candidate (`options.spread` is the candidate), as
+/// [`select_spread`] computes it: k-fold refits when `folds` are given; otherwise the closed
+/// form where the design has one ([`Design::Ridge`] with `lambda > 0`, [`Design::Ols`]) and
+/// every leverage is below 1, else `N` full refits. A numerically singular design scores
+/// `+inf` (it loses rather than aborting a selection).
+pub(crate) fn score_candidate(
+    data: &Dataset,
+    options: &Options,
+    folds: Option<&[Vec<usize>]>,
+) -> Result<SpreadScore> {
+    let spread = options.spread;
+    let attempt = || -> Result<SpreadScore> {
+        Ok(match folds {
+            Some(f) => SpreadScore {
+                spread,
+                cv_mse: held_out_residuals(data, options, f)?.mse,
+                method: CvMethod::KFold,
+            },
+            None => {
+                let closed = match options.design {
+                    Design::Ridge { lambda } if lambda > 0.0 => true,
+                    Design::Ols { .. } => true,
+                    _ => false,
+                };
+                let fast = if closed {
+                    match loo_errors(data, options) {
+                        Ok(e) => Some(e.mse),
+                        Err(Error::LooUndefined { .. } | Error::LooInterpolating { .. }) => None,
+                        Err(e) => return Err(e),
+                    }
+                } else {
+                    None
+                };
+                match fast {
+                    Some(mse) => SpreadScore {
+                        spread,
+                        cv_mse: mse,
+                        method: CvMethod::ClosedFormLoo,
+                    },
+                    None => SpreadScore {
+                        spread,
+                        cv_mse: loo_errors_refit(data, options)?.mse,
+                        method: CvMethod::RefitLoo,
+                    },
+                }
+            }
+        })
+    };
+    match attempt() {
+        Ok(score) => Ok(score),
+        // A candidate whose design is numerically singular (e.g. OLS with a spread so wide
+        // that the neurons are dependent) cannot be scored: it loses, rather than aborting
+        // the whole selection.
+        Err(Error::LinearAlgebra(_)) => Ok(SpreadScore {
+            spread,
+            cv_mse: f64::INFINITY,
+            method: if folds.is_some() {
+                CvMethod::KFold
+            } else {
+                CvMethod::RefitLoo
+            },
+        }),
+        Err(e) => Err(e),
+    }
 }
 
 /// The k folds of `0..n` after a seeded Fisher-Yates shuffle; fold sizes differ by at most

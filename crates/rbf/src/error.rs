@@ -86,6 +86,27 @@ pub enum Error {
         /// the offending value
         value: f64,
     },
+    /// The candidate list of ridge parameters for a joint spread / lambda search is empty.
+    #[error("the spread / lambda search needs at least one candidate ridge parameter lambda")]
+    NoLambdaCandidates,
+    /// A candidate ridge parameter is not a finite positive number.
+    #[error(
+        "candidate ridge parameter #{index} must be finite and > 0, got {value} (lambda = 0 interpolates and has no closed-form leave-one-out: use select_spread with a refit)"
+    )]
+    CandidateLambda {
+        /// index in the candidate list
+        index: usize,
+        /// the offending value
+        value: f64,
+    },
+    /// The closed-form ridge path was asked for a design that is not ridge.
+    #[error(
+        "the closed-form spread / lambda search is for the ridge design (Design::Ridge), got {design}"
+    )]
+    NotRidge {
+        /// the design given, in words
+        design: &'static str,
+    },
     /// The number of folds does not fit the dataset.
     #[error("k-fold needs 2 <= k <= n_samples = {n_samples}, got k = {k}")]
     Folds {

@@ -6,6 +6,7 @@ mod cv;
 mod dataset;
 mod error;
 mod fit;
+mod grid;
 mod kernel;
 mod network;
 mod ols;
@@ -21,6 +22,7 @@ pub use cv::{
 pub use dataset::Dataset;
 pub use error::{Error, Result};
 pub use fit::{FitReport, ILL_CONDITIONED, Status, fit, fit_output_layer, newrbe};
+pub use grid::{GridScore, GridSelection, ridge_loo_errors, select_spread_lambda};
 pub use kernel::{bias_from_spread, radbas};
 pub use network::{Network, Standardisation};
 pub use options::{Design, Options};

@@ -4,38 +4,11 @@
 
 mod common;
 
-use common::smooth_data;
+use common::{brute_force_fixed_hidden, smooth_data};
 use rbf::{
-    CrossValidation, CvMethod, Dataset, Design, Error, Network, Options, fit, fit_output_layer,
-    kfold_indices, loo_errors, loo_errors_refit, select_spread,
+    CrossValidation, CvMethod, Dataset, Design, Error, Options, fit, kfold_indices, loo_errors,
+    loo_errors_refit, select_spread,
 };
-
-/// Brute force with the hidden layer of `net` fixed: refit only the output layer on the
-/// other N - 1 samples (same centres, spread, lambda, z-score) and predict the left-out one.
-fn brute_force_fixed_hidden(data: &Dataset, net: &Network, spread: f64, lambda: f64) -> Vec<f64> {
-    let (n, d, q) = (data.n_samples, data.n_inputs, data.n_outputs);
-    let mut out = Vec::with_capacity(n * q);
-    for i in 0..n {
-        let keep: Vec<usize> = (0..n).filter(|&j| j != i).collect();
-        let xi: Vec<f64> = keep.iter().flat_map(|&j| data.input(j).to_vec()).collect();
-        let ti: Vec<f64> = keep.iter().flat_map(|&j| data.target(j).to_vec()).collect();
-        let sub = Dataset::new(&xi, &ti, n - 1, d, q).unwrap();
-        let refit = fit_output_layer(
-            &sub,
-            net.centres(),
-            spread,
-            lambda,
-            net.standardisation().cloned(),
-        )
-        .unwrap();
-        let mut y = vec![0.0; q];
-        refit.predict(data.input(i), &mut y).unwrap();
-        for o in 0..q {
-            out.push(data.target(i)[o] - y[o]);
-        }
-    }
-    out
-}
 
 fn assert_close(closed: &[f64], brute: &[f64], what: &str) {
     // 1e-8 relative: both sides solve least-squares problems whose conditioning here is
