@@ -46,5 +46,37 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// The angle-and-invariant calibration on 100 + 100 positions: noise given (two passes,
+/// weights at the start and at the first solution) and estimated (the same two passes, the
+/// estimate between them).
+fn bench_invariant(c: &mut Criterion) {
+    let mut g = c.benchmark_group("invariant");
+    g.sample_size(20);
+    let tilt = obs(Set::Tilt, 100);
+    let az = obs(Set::Azimuth, 100);
+    let data = FitData {
+        tilt: &tilt,
+        azimuth: &az,
+    };
+    let field = model::EarthField::from_degrees(1.0, 60.0);
+    let estimated = calib::InvariantMethod {
+        identify: false,
+        ..calib::InvariantMethod::new(Parameterisation::Symmetric, field)
+    };
+    let given = calib::InvariantMethod {
+        noise: Some(calib::SensorNoise {
+            sigma_g: 0.008,
+            sigma_m: 5.3e-4,
+        }),
+        ..estimated.clone()
+    };
+    for (name, m) in [("estimated", &estimated), ("given", &given)] {
+        g.bench_function(format!("noise {name}/100+100"), |b| {
+            b.iter(|| black_box(m.fit(black_box(&data)).unwrap()))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, bench_invariant);
 criterion_main!(benches);

@@ -18,7 +18,7 @@ use crate::error::{Error, Result};
 use crate::method::{FitData, InitialGuess, Method, Objective};
 use crate::method_i::MethodI;
 use crate::noise::SensorNoise;
-use crate::sensor_fit::{SensorFitSettings, Weighting};
+use crate::sensor_fit::{self, SensorFitSettings, Weighting};
 use model::{EarthField, Observation, Parameterisation, Physics, PhysicsOn, TemperatureOrder};
 
 /// The angle-and-invariant method.
@@ -80,6 +80,31 @@ impl InvariantMethod {
     }
 }
 
+impl InvariantMethod {
+    /// A start near the solution: the vector calibration (closed form) with each
+    /// position's unknown toolface replaced by the toolface of its raw accelerometer reading,
+    /// which errs by about the accelerometer's misalignment (a few mrad) away from vertical.
+    /// `None` when that fit is not possible (too few positions, a degenerate stand): the
+    /// fit then starts from the initial guess.
+    fn start(&self, tilted: &[Observation]) -> Option<model::ProbeErrors> {
+        let obs: Vec<Observation> = tilted
+            .iter()
+            .map(|o| Observation {
+                tf: Some(o.tf.unwrap_or_else(|| model::toolface(&o.g))),
+                ..*o
+            })
+            .collect();
+        let p = bound::fit_probe(self.param, &obs, &self.field).ok()?;
+        let finite = |k: &nalgebra::Matrix3<f64>, o: &nalgebra::Vector3<f64>| {
+            k.iter().chain(o.iter()).all(|v| v.is_finite()) && k.determinant().abs() > 0.0
+        };
+        (finite(&p.acc.k, &p.acc.o) && finite(&p.mag.k, &p.mag.o)).then_some(model::ProbeErrors {
+            acc: p.acc,
+            mag: p.mag,
+        })
+    }
+}
+
 /// The positions of both training sets, once each (a stand file used as both sets counts
 /// once).
 pub fn union(data: &FitData<'_>) -> Vec<Observation> {
@@ -105,10 +130,22 @@ impl Method for InvariantMethod {
             });
         }
         let (tilted, dropped) = crate::method::drop_near_vertical(&all);
-        let mut fit = self.method_i().fit(&FitData {
+        let method = self.method_i();
+        let data = FitData {
             tilt: &all,
             azimuth: &tilted,
-        })?;
+        };
+        let mut fit = match self.start(&tilted) {
+            Some(start) => sensor_fit::run(
+                "trr",
+                &method.settings,
+                &data,
+                start,
+                "vector least squares with each position's toolface taken from its raw accelerometer reading (INC >= 9 deg)".into(),
+                &method,
+            )?,
+            None => method.fit(&data)?,
+        };
         fit.report.method = "invariant".into();
         fit.report.objective = "angles and invariants".into();
         if dropped > 0 {

@@ -114,11 +114,42 @@ impl NoiseModel {
     /// the magnetometer's part per unit raw variance: `var = a sigma_g^2 + b sigma_m^2`.
     pub fn variance_parts(&self, kind: RowKind, o: &Observation) -> (f64, f64) {
         let (g, m) = self.reference(o);
-        let (wg, wm) = self.gradient(kind, &g, &m);
+        self.parts_at(kind, &g, &m)
+    }
+
+    fn parts_at(&self, kind: RowKind, g: &Vector3<f64>, m: &Vector3<f64>) -> (f64, f64) {
+        let (wg, wm) = self.gradient(kind, g, m);
         (
             (wg.transpose() * self.acc * wg)[0],
             (wm.transpose() * self.mag * wm)[0],
         )
+    }
+
+    /// `(a, b)` of [`Self::variance_parts`] for every row of `res`, each row's own weight
+    /// squared included (`None` for gauge rows). The reference vectors are computed once
+    /// per position, not per row.
+    fn row_parts(&self, res: &AngleResiduals<'_>) -> Vec<Option<(f64, f64)>> {
+        let refs =
+            |obs: &[Observation]| -> Vec<_> { obs.iter().map(|o| self.reference(o)).collect() };
+        let tilt = refs(res.tilt);
+        let same = std::ptr::eq(res.tilt, res.azimuth);
+        let azimuth = if same { Vec::new() } else { refs(res.azimuth) };
+        res.rows()
+            .iter()
+            .map(|row| {
+                if row.kind == RowKind::TemperatureGauge {
+                    return None;
+                }
+                let (g, m) = match row.set {
+                    model::RowSet::Tilt => tilt.get(row.index)?,
+                    model::RowSet::Azimuth if same => tilt.get(row.index)?,
+                    model::RowSet::Azimuth => azimuth.get(row.index)?,
+                };
+                let (a, b) = self.parts_at(row.kind, g, m);
+                let w2 = row.weight * row.weight;
+                Some((a * w2, b * w2))
+            })
+            .collect()
     }
 
     /// The covariance of the five [`INVARIANTS`] of position `o`.
@@ -139,18 +170,19 @@ impl NoiseModel {
     /// azimuth row).
     pub fn row_sigmas(&self, res: &AngleResiduals<'_>) -> Result<Vec<f64>> {
         let (sg2, sm2) = (self.noise.sigma_g.powi(2), self.noise.sigma_m.powi(2));
-        res.rows()
+        let rows = res.rows();
+        self.row_parts(res)
             .iter()
             .enumerate()
-            .map(|(i, row)| {
-                let Some(o) = res.row_position(row) else {
+            .map(|(i, parts)| {
+                let Some((a, b)) = parts else {
                     return Ok(1.0);
                 };
-                let (a, b) = self.variance_parts(row.kind, o);
-                let s = row.weight.abs() * (a * sg2 + b * sm2).sqrt();
+                let s = (a * sg2 + b * sm2).sqrt();
                 if s.is_finite() && s > 0.0 {
                     Ok(s)
                 } else {
+                    let row = &rows[i];
                     Err(Error::Invalid(format!(
                         "row {i} ({:?} of {:?} position {}) has no finite noise deviation ({s})",
                         row.kind, row.set, row.index
@@ -163,14 +195,9 @@ impl NoiseModel {
     /// Per-row weights `1 / sigma_row` (temperature gauge rows 1): every weighted row then
     /// has unit standard deviation.
     pub fn row_weights(&self, res: &AngleResiduals<'_>) -> Result<Vec<f64>> {
+        // gauge rows have sigma 1, so 1 / sigma is their weight 1 as well
         let mut w = self.row_sigmas(res)?;
-        for (row, x) in res.rows().iter().zip(w.iter_mut()) {
-            *x = if row.kind == RowKind::TemperatureGauge {
-                1.0
-            } else {
-                1.0 / *x
-            };
-        }
+        w.iter_mut().for_each(|x| *x = 1.0 / *x);
         Ok(w)
     }
 }
@@ -188,19 +215,15 @@ pub fn estimate(
     r: &[f64],
     n_params: usize,
 ) -> Option<SensorNoise> {
-    let rows = res.rows();
     let prior = model.noise;
     let (pg, pm) = (prior.sigma_g.powi(2), prior.sigma_m.powi(2));
     // normal equations of the 2-variable weighted least squares
     let (mut aa, mut ab, mut bb, mut ay, mut by) = (0.0, 0.0, 0.0, 0.0, 0.0);
     let mut m = 0usize;
-    for (row, ri) in rows.iter().zip(r) {
-        let Some(o) = res.row_position(row) else {
+    for (parts, ri) in model.row_parts(res).iter().zip(r) {
+        let Some((a, b)) = *parts else {
             continue;
         };
-        let w2 = row.weight * row.weight;
-        let (a, b) = model.variance_parts(row.kind, o);
-        let (a, b) = (a * w2, b * w2);
         let v = a * pg + b * pm;
         if !(v.is_finite() && v > 0.0 && ri.is_finite()) {
             continue;

@@ -69,6 +69,21 @@ pub enum Weighting {
     Noise(Option<SensorNoise>),
 }
 
+/// The relative change of the gains below which a noise-weighted fit keeps the weights of
+/// its start (one pass instead of two, with [`RATIO_SETTLED`]).
+pub const GAIN_SETTLED: f64 = 1e-2;
+
+/// The relative change of the noise ratio `sigma_g / sigma_m` below which a noise-weighted
+/// fit keeps the weights of its first pass.
+pub const RATIO_SETTLED: f64 = 0.05;
+
+/// The larger relative change of the two sensors' gains (Frobenius norms) between `a` and
+/// `b`.
+fn gain_change(a: &ProbeErrors, b: &ProbeErrors) -> f64 {
+    let rel = |x: &nalgebra::Matrix3<f64>, y: &nalgebra::Matrix3<f64>| (x - y).norm() / x.norm();
+    rel(&a.acc.k, &b.acc.k).max(rel(&a.mag.k, &b.mag.k))
+}
+
 /// The relative noise (raw sigma over the sensor's gain) assumed for both sensors before a
 /// noise estimate exists. Only the ratio of the two sensors' noises moves the minimiser, so
 /// its value matters only through that ratio, here 1.
@@ -197,11 +212,26 @@ pub fn run_from(
             }),
             Weighting::Unit => None,
         };
+        let first_noise = noise;
         for (pass, suffix) in passes.iter().enumerate() {
             let current = if pass == 0 {
                 *probe
             } else {
-                residuals.unpack(&x)?
+                let fitted = residuals.unpack(&x)?;
+                // The gains moved by less than GAIN_SETTLED from where the weights were
+                // computed, and the noise ratio (all that moves the minimiser: a common
+                // scale of both sigmas scales every weight alike) by less than
+                // RATIO_SETTLED: the weights would change by about that much, a
+                // second-order change of the estimate, so the first pass stands.
+                let ratio = |n: &SensorNoise| n.sigma_g / n.sigma_m;
+                let ratio_moved = match (first_noise, noise) {
+                    (Some(a), Some(b)) => (ratio(&b) / ratio(&a) - 1.0).abs(),
+                    _ => 0.0,
+                };
+                if gain_change(probe, &fitted) < GAIN_SETTLED && ratio_moved < RATIO_SETTLED {
+                    break;
+                }
+                fitted
             };
             let weights = match noise {
                 Some(n) => {

@@ -29,6 +29,11 @@ use numeric::dot;
 /// from it.
 const RANK_TOL: f64 = 16.0 * f64::EPSILON;
 
+/// `m n^2` from which `J^T J` is formed by faer's matrix product rather than row by row
+/// (measured: the row loop wins at the tilt objective's 100 x 9 = 8,100, faer at the joint
+/// objective's 200 x 18 = 64,800).
+const GEMM_MIN_WORK: usize = 30_000;
+
 /// At most this many Newton steps on the secular equation per trial step (MINPACK: 10).
 const MAX_PAR_ITER: usize = 10;
 
@@ -236,25 +241,52 @@ impl LmEngine {
         if !self.cost.is_finite() {
             return Err(crate::Error::NonFiniteCost(self.cost));
         }
-        // g = J^T f and the lower triangle of J^T J, one pass over the rows.
-        self.g.iter_mut().for_each(|v| *v = 0.0);
-        self.s.iter_mut().for_each(|v| *v = 0.0);
-        for i in 0..m {
-            let row = &self.jac[i * n..(i + 1) * n];
-            let fi = self.f[i];
-            for (gj, jij) in self.g.iter_mut().zip(row) {
-                *gj += jij * fi;
-            }
-            for a in 0..n {
-                let ra = row[a];
-                if ra == 0.0 {
-                    continue;
+        // g = J^T f and S = J^T J. Small problems: one rank-one update per row, skipping
+        // zero entries (the tilt objective's 100 x 9). Large ones: faer's blocked, SIMD
+        // matrix product (sequential, so the result does not depend on the thread count),
+        // several times faster for the tall Jacobians of the joint and angle-and-invariant
+        // objectives (400-1,000 rows x 18 columns) and slower below.
+        if m * n * n < GEMM_MIN_WORK {
+            self.g.iter_mut().for_each(|v| *v = 0.0);
+            self.s.iter_mut().for_each(|v| *v = 0.0);
+            for i in 0..m {
+                let row = &self.jac[i * n..(i + 1) * n];
+                let fi = self.f[i];
+                for (gj, jij) in self.g.iter_mut().zip(row) {
+                    *gj += jij * fi;
                 }
-                let srow = &mut self.s[a * n..a * n + a + 1];
-                for (sab, rb) in srow.iter_mut().zip(&row[..=a]) {
-                    *sab += ra * rb;
+                for a in 0..n {
+                    let ra = row[a];
+                    if ra == 0.0 {
+                        continue;
+                    }
+                    let srow = &mut self.s[a * n..a * n + a + 1];
+                    for (sab, rb) in srow.iter_mut().zip(&row[..=a]) {
+                        *sab += ra * rb;
+                    }
                 }
             }
+        } else {
+            use faer::linalg::matmul::matmul;
+            use faer::{Accum, MatMut, MatRef, Par};
+            let j = MatRef::from_row_major_slice(&self.jac, m, n);
+            let f = MatRef::from_column_major_slice(&self.f, m, 1);
+            matmul(
+                MatMut::from_row_major_slice_mut(&mut self.s, n, n),
+                Accum::Replace,
+                j.transpose(),
+                j,
+                1.0,
+                Par::Seq,
+            );
+            matmul(
+                MatMut::from_column_major_slice_mut(&mut self.g, n, 1),
+                Accum::Replace,
+                j.transpose(),
+                f,
+                1.0,
+                Par::Seq,
+            );
         }
         if !self.g.iter().all(|v| v.is_finite()) || !self.s.iter().all(|v| v.is_finite()) {
             return Err(crate::Error::NonFiniteGradient {
