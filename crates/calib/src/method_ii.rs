@@ -5,8 +5,15 @@
 //! rad), which a quasi-Newton SQP started from the identity feels. The solver works in
 //! scaled variables: errors are divided by the largest starting error `e0`, so `t` starts
 //! at 1, and each parameter is measured in units that move the scaled errors by O(1):
-//! `p_j = p0_j + z_j / D_j` with `D_j` the RMS of Jacobian column j at the start over `e0`.
-//! Results are mapped back before anything is reported.
+//! `p_j = p0_j + z_j / D_j` with `D_j` the RMS of Jacobian column j at the start over `e0`,
+//! then rotated onto the singular directions of that scaled Jacobian and half-whitened
+//! (see [`identified_basis`]). Results are mapped back before anything is reported.
+//!
+//! On P_m the minimax lies far along the weakest identified direction (the matched axial
+//! offset of docs/MODEL.md section 2, about 1/1800 of the strongest singular value on the
+//! paper scenario): a curved, narrow valley of the constraints. The SQP follows it with
+//! repeated second-order corrections (sqp's `max_second_order_corrections`), and a run
+//! that still ends short of a KKT point is restarted once from its end, scaled afresh.
 
 use crate::calibration::Fit;
 use crate::error::Result;
@@ -178,9 +185,9 @@ impl StageSolver for MethodII {
 }
 
 /// The epigraph problem in scaled, gauge-fixed variables `x = [z (k), t]`:
-/// `p = p0 + D^-1 V z`, with `V` (n x k, row-major) an orthonormal basis of the directions
-/// the data determine at the start (the right singular vectors of the scaled Jacobian
-/// above the rank threshold). The exactly unidentified directions (the scales of Kg and Km,
+/// `p = p0 + D^-1 V z`, with `V` (n x k, row-major) a basis of the directions the data
+/// determine at the start (the right singular vectors of the scaled Jacobian above the
+/// rank threshold, each divided by the square root of its RMS singular value). The exactly unidentified directions (the scales of Kg and Km,
 /// docs/MODEL.md section 2) are held fixed: they change no error, and leaving them free only gives
 /// the quasi-Newton Hessian flat directions to wander in.
 struct Epigraph<'a> {
@@ -193,8 +200,9 @@ struct Epigraph<'a> {
     p: Vec<f64>,
     r: Vec<f64>,
     jac: Vec<f64>,
-    /// The `x` at which `r` and `jac` were last evaluated together (constraints then
-    /// Jacobian at the same point, as the SQP asks, evaluate the model once).
+    /// The `z` (x without t) at which `r` and `jac` were last evaluated together
+    /// (constraints then Jacobian at the same point, as the SQP asks, evaluate the model
+    /// once).
     cached_x: Vec<f64>,
 }
 
@@ -202,6 +210,8 @@ impl Epigraph<'_> {
     /// Residuals and Jacobian at `x` into `r`, `jac` (reusing the last evaluation when `x`
     /// is the same point); false when the model rejects the parameters.
     fn evaluate(&mut self, x: &[f64]) -> bool {
+        // r and jac do not depend on t (the last entry)
+        let x = &x[..self.k];
         if self.cached_x == x {
             return true;
         }
@@ -285,8 +295,9 @@ impl sqp::Problem for Epigraph<'_> {
     }
 }
 
-/// An orthonormal basis (n x k, row-major) of the directions of the scaled Jacobian `js`
-/// (m x n, row-major) with singular values above `RANK_RTOL` times the largest.
+/// A basis (n x k, row-major) of the directions of the scaled Jacobian `js` (m x n,
+/// row-major) with singular values above `RANK_RTOL` times the largest: the right singular
+/// vectors, half-whitened.
 fn identified_basis(js: &[f64], m: usize, n: usize) -> Result<(Vec<f64>, usize)> {
     let (sv, v) = crate::identify::singular_values_and_vectors(js, m, n)?;
     let k = sv
@@ -299,17 +310,33 @@ fn identified_basis(js: &[f64], m: usize, n: usize) -> Result<(Vec<f64>, usize)>
             basis[j * k + l] = *x;
         }
     }
+    // Half whitening: direction l is measured in units of (s_l / sqrt(m))^(-1/2), so a
+    // unit step moves the scaled errors by about sqrt(s_l / sqrt(m)) (RMS), not s_l: the
+    // weakest identified direction (about 1/1800 of the strongest on P_m, the matched axial
+    // offset) is stretched by ~40 against the strongest, not ~1800. Measured on the 200
+    // paper trials of P_m: full whitening (exponent 1) lets the identity-started BFGS
+    // take long steps along that curved valley and ends 5 trials in other local minima,
+    // 0.003-0.24 % higher; none (exponent 0) needs about 30 % more iterations.
+    let rms = (m as f64).sqrt();
+    for (l, s) in sv.iter().take(k).enumerate() {
+        let w = (s / rms).sqrt();
+        for j in 0..n {
+            basis[j * k + l] /= w;
+        }
+    }
     Ok((basis, k))
 }
 
-/// One minimax solve of angle residuals from `x0` (the epigraph form, scaled).
-pub fn solve_minimax(
-    residuals: &AngleResiduals<'_>,
-    x0: &[f64],
-    options: &sqp::Options,
-    stage: &str,
-) -> Result<(Vec<f64>, SolverReport)> {
-    let t0 = Instant::now();
+/// One scaled SQP run from `x0`: the report, the parameters it ends at, the number of
+/// directions held fixed and the error scale `e0` of the run.
+struct Run {
+    rep: sqp::Report,
+    p: Vec<f64>,
+    fixed: usize,
+    e0: f64,
+}
+
+fn run_scaled(residuals: &AngleResiduals<'_>, x0: &[f64], options: &sqp::Options) -> Result<Run> {
     let (m, n) = (residuals.n_residuals(), residuals.n_params());
     let mut r = vec![0.0; m];
     let mut jac = vec![0.0; m * n];
@@ -341,43 +368,90 @@ pub fn solve_minimax(
     z0[k] = 1.0 + 1e-9;
     let rep = sqp::minimize(&mut prob, &z0, None, options)?;
     prob.params(&rep.x);
-    let p = prob.p.clone();
+    Ok(Run {
+        p: prob.p.clone(),
+        rep,
+        fixed: n - k,
+        e0,
+    })
+}
+
+/// One minimax solve of angle residuals from `x0` (the epigraph form, scaled).
+///
+/// A run that ends without success at a feasible point better than its start (a failed
+/// line search or the iteration cap, typically near an ill-conditioned vertex) is run
+/// once more from that point, scaled afresh there: the column scales and the reduced
+/// basis of the first run were those of the start, which may be far along a weak
+/// direction from the end.
+pub fn solve_minimax(
+    residuals: &AngleResiduals<'_>,
+    x0: &[f64],
+    options: &sqp::Options,
+    stage: &str,
+) -> Result<(Vec<f64>, SolverReport)> {
+    let t0 = Instant::now();
+    let first = run_scaled(residuals, x0, options)?;
+    let (f0, mut iterations, mut nfev, mut njev) = (
+        first.rep.f0 * first.e0,
+        first.rep.iterations,
+        first.rep.nfev,
+        first.rep.ngev,
+    );
+    let restart = !first.rep.status.is_success()
+        && !matches!(first.rep.status, sqp::Status::WorseThanStart { .. })
+        && first.rep.max_violation <= options.tol_feasibility
+        && first.rep.f * first.e0 < f0;
+    let mut run = first;
+    let mut restarted = false;
+    if restart {
+        let second = run_scaled(residuals, &run.p, options)?;
+        iterations += second.rep.iterations;
+        nfev += second.rep.nfev;
+        njev += second.rep.ngev;
+        if second.rep.f * second.e0 <= run.rep.f * run.e0 || second.rep.status.is_success() {
+            run = second;
+            restarted = true;
+        }
+    }
+    let rep = &run.rep;
+    let mut status = rep.status.to_string();
+    if run.fixed > 0 {
+        status = format!(
+            "{status} ({} unidentified direction(s) held fixed)",
+            run.fixed
+        );
+    }
+    if restarted {
+        status = format!("{status}; after a rescaled restart");
+    }
     let report = SolverReport {
         stage: stage.into(),
         solver: "sqp".into(),
-        iterations: rep.iterations,
-        nfev: rep.nfev,
-        njev: rep.ngev,
-        initial_cost: rep.f0 * e0,
-        final_cost: rep.f * e0,
+        iterations,
+        nfev,
+        njev,
+        initial_cost: f0,
+        final_cost: rep.f * run.e0,
         optimality: rep.kkt_residual,
-        status: if k < n {
-            format!(
-                "{} ({} unidentified direction(s) held fixed)",
-                rep.status,
-                n - k
-            )
-        } else {
-            rep.status.to_string()
-        },
+        status,
         termination: (&rep.status).into(),
         success: rep.status.is_success(),
         time_s: t0.elapsed().as_secs_f64(),
     };
     // Never worse than the start: keep the starting point if the solver ended above it.
-    if rep.f.is_nan() || rep.f > rep.f0 || rep.max_violation > 1e-6 {
+    if rep.f.is_nan() || rep.f * run.e0 > f0 || rep.max_violation > 1e-6 {
         let mut report = report;
         report.success = false;
         report.termination = crate::report::Termination::WorseThanStart;
         report.status = format!(
             "{}; kept the starting point (final max error {:.3e} rad, violation {:.1e}, start {:.3e} rad)",
             report.status,
-            rep.f * e0,
+            rep.f * run.e0,
             rep.max_violation,
-            rep.f0 * e0
+            f0
         );
         report.final_cost = report.initial_cost;
         return Ok((x0.to_vec(), report));
     }
-    Ok((p, report))
+    Ok((run.p, report))
 }

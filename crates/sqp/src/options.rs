@@ -43,6 +43,16 @@ pub struct Options {
     /// Try a second-order correction when the full step is rejected (counters the
     /// Maratos effect of the l1 merit). Default `true`.
     pub second_order_correction: bool,
+    /// Most second-order corrections per line search: the first from the full step, each
+    /// further one from the previous corrected step while the merit keeps falling (a
+    /// corrected step along a curved valley of the constraints has curvature of its own
+    /// to correct). `0` is the same as `second_order_correction = false`. Default `3`.
+    #[serde(default = "default_corrections")]
+    pub max_second_order_corrections: usize,
+}
+
+fn default_corrections() -> usize {
+    3
 }
 
 impl Default for Options {
@@ -58,6 +68,7 @@ impl Default for Options {
             max_backtracks: 40,
             relaxation_weight: 1e6,
             second_order_correction: true,
+            max_second_order_corrections: default_corrections(),
         }
     }
 }
@@ -84,6 +95,7 @@ impl Options {
     setter!(max_backtracks, usize);
     setter!(relaxation_weight, f64);
     setter!(second_order_correction, bool);
+    setter!(max_second_order_corrections, usize);
 
     /// Validate every field; returns the options unchanged when valid.
     ///

@@ -83,6 +83,27 @@ impl Record {
     }
 }
 
+/// A row of the active set of the least-squares multiplier estimate.
+#[derive(Debug, Clone, Copy)]
+enum LsRow {
+    Eq(usize),
+    In(usize),
+    Bound(usize),
+}
+
+/// Buffers of the least-squares multiplier estimate.
+#[derive(Debug, Clone, Default)]
+struct LsWork {
+    rows: Vec<LsRow>,
+    m: Vec<f64>,
+    rhs: Vec<f64>,
+    diag_r: Vec<f64>,
+    lam: Vec<f64>,
+    lam_eq: Vec<f64>,
+    lam_in: Vec<f64>,
+    lam_b: Vec<f64>,
+}
+
 /// Buffers of the elastic QP in `(d, theta)`, allocated on first use.
 #[derive(Debug, Clone)]
 struct Relaxed {
@@ -192,6 +213,8 @@ struct Sqp {
     y: Vec<f64>,
     step: Vec<f64>,
     dir: Vec<f64>,
+    /// The step of the latest second-order correction.
+    soc_step: Vec<f64>,
     qp: QpSolver,
     /// Active QP rows of the last regular QP (warm start of the next).
     hint: Vec<usize>,
@@ -209,6 +232,7 @@ struct Sqp {
     gl_old: Vec<f64>,
     cur: Record,
     best: Record,
+    ls: LsWork,
     nfev: usize,
     ngev: usize,
     grad_analytic: Option<bool>,
@@ -299,6 +323,7 @@ impl Sqp {
             y: vec![0.0; n],
             step: vec![0.0; n],
             dir: vec![0.0; n],
+            soc_step: vec![0.0; n],
             qp: QpSolver::new(n),
             hint: Vec::with_capacity(d.n_ineq + nb),
             relaxed: None,
@@ -313,6 +338,12 @@ impl Sqp {
             gl_old: vec![0.0; n],
             cur: Record::new(d),
             best: Record::new(d),
+            ls: LsWork {
+                lam_eq: vec![0.0; d.n_eq],
+                lam_in: vec![0.0; d.n_ineq],
+                lam_b: vec![0.0; n],
+                ..LsWork::default()
+            },
             nfev: 0,
             ngev: 0,
             grad_analytic: None,
@@ -418,6 +449,23 @@ impl Sqp {
             // an objective of size 1e3 is not asked for stationarity below its own rounding
             // (finite-difference gradients of such an f carry errors ~ eps |f| / h ~ 1e-8).
             let tol_kkt = self.o.tol_optimality * self.f.abs().max(1.0);
+            if !relaxed && self.cur.kkt > tol_kkt && viol <= tol_feas {
+                // The QP multipliers carry the step (`g - J'lambda = B d`): at an
+                // ill-conditioned vertex `d` stalls at rounding level times the condition
+                // and `B d` with it. The least-squares multipliers of the same active set
+                // certify the point itself.
+                if let Some(kkt) = self.least_squares_kkt()
+                    && kkt <= tol_kkt
+                {
+                    self.cur.kkt = kkt;
+                    self.cur.lam_eq.copy_from_slice(&self.ls.lam_eq);
+                    self.cur.lam_in.copy_from_slice(&self.ls.lam_in);
+                    self.cur.lam_b.copy_from_slice(&self.ls.lam_b);
+                    if self.cur.better_than(&self.best, tol_feas) {
+                        self.best.copy_from(&self.cur);
+                    }
+                }
+            }
             if !relaxed && self.cur.kkt <= tol_kkt && viol <= tol_feas {
                 status = Status::Converged {
                     kkt_residual: self.cur.kkt,
@@ -721,6 +769,138 @@ impl Sqp {
         self.cur.valid = true;
     }
 
+    /// The KKT residual at `x` with least-squares multipliers on the active set of the
+    /// last QP (equalities, inequalities with a positive multiplier, bounds with a
+    /// non-zero one): `lambda = argmin |g - A'lambda|` by Householder QR of `A'`
+    /// (`n x a`), into `self.ls`. `None` when the set has more rows than variables, is
+    /// rank-deficient, or gives a negative inequality multiplier (no certificate then).
+    fn least_squares_kkt(&mut self) -> Option<f64> {
+        let (n, meq, min) = (self.d.n, self.d.n_eq, self.d.n_ineq);
+        let ls = &mut self.ls;
+        ls.rows.clear();
+        ls.rows.extend((0..meq).map(LsRow::Eq));
+        ls.rows.extend(
+            (0..min)
+                .filter(|&i| self.cur.lam_in[i] > 0.0)
+                .map(LsRow::In),
+        );
+        ls.rows.extend(
+            (0..n)
+                .filter(|&i| self.cur.lam_b[i] != 0.0)
+                .map(LsRow::Bound),
+        );
+        let a = ls.rows.len();
+        if a > n {
+            return None;
+        }
+        // columns of M = A' (column-major n x a), right-hand side g
+        ls.m.clear();
+        for r in &ls.rows {
+            match *r {
+                LsRow::Eq(i) => ls.m.extend_from_slice(&self.jeq[i * n..(i + 1) * n]),
+                LsRow::In(i) => ls.m.extend_from_slice(&self.qcin[i * n..(i + 1) * n]),
+                LsRow::Bound(i) => ls.m.extend((0..n).map(|j| if j == i { 1.0 } else { 0.0 })),
+            }
+        }
+        ls.rhs.clear();
+        ls.rhs.extend_from_slice(&self.g);
+        let scale = ls.m.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        ls.diag_r.resize(a, 0.0);
+        for c in 0..a {
+            // Householder vector for column c below the diagonal
+            let col = &mut ls.m[c * n..(c + 1) * n];
+            let norm = col[c..].iter().map(|v| v * v).sum::<f64>().sqrt();
+            // rank-deficient (or NaN): no certificate
+            if norm.is_nan() || norm <= 1e-13 * scale {
+                return None;
+            }
+            let alpha = if col[c] > 0.0 { -norm } else { norm };
+            col[c] -= alpha;
+            let vnorm2: f64 = col[c..].iter().map(|v| v * v).sum();
+            let (head, tail) = ls.m.split_at_mut((c + 1) * n);
+            let v = &head[c * n + c..(c + 1) * n];
+            if vnorm2 > 0.0 {
+                for c2 in 0..a - c - 1 {
+                    let w = &mut tail[c2 * n + c..(c2 + 1) * n];
+                    let f = 2.0 * dot(v, w) / vnorm2;
+                    for (wi, vi) in w.iter_mut().zip(v) {
+                        *wi -= f * vi;
+                    }
+                }
+                let f = 2.0 * dot(v, &ls.rhs[c..]) / vnorm2;
+                for (ri, vi) in ls.rhs[c..].iter_mut().zip(v) {
+                    *ri -= f * vi;
+                }
+            }
+            ls.diag_r[c] = alpha;
+        }
+        // back substitution R lambda = (Q'g)[..a]; R's strict upper part is in the
+        // columns above their diagonals
+        ls.lam.resize(a, 0.0);
+        for c in (0..a).rev() {
+            let mut v = ls.rhs[c];
+            for c2 in c + 1..a {
+                v -= ls.m[c2 * n + c] * ls.lam[c2];
+            }
+            ls.lam[c] = v / ls.diag_r[c];
+        }
+        ls.lam_eq.fill(0.0);
+        ls.lam_in.fill(0.0);
+        ls.lam_b.fill(0.0);
+        for (r, &l) in ls.rows.iter().zip(&ls.lam) {
+            match *r {
+                LsRow::Eq(i) => ls.lam_eq[i] = l,
+                LsRow::In(i) => {
+                    if l < 0.0 {
+                        return None;
+                    }
+                    ls.lam_in[i] = l;
+                }
+                LsRow::Bound(i) => {
+                    // positive at a lower bound, negative at an upper one
+                    if l * self.cur.lam_b[i] < 0.0 {
+                        return None;
+                    }
+                    ls.lam_b[i] = l;
+                }
+            }
+        }
+        // the residual itself, from the original data
+        let mut stat = 0.0f64;
+        for j in 0..n {
+            let mut v = self.g[j] - ls.lam_b[j];
+            for i in 0..meq {
+                v -= self.jeq[i * n + j] * ls.lam_eq[i];
+            }
+            for r in &ls.rows {
+                if let LsRow::In(i) = *r {
+                    v -= self.qcin[i * n + j] * ls.lam_in[i];
+                }
+            }
+            stat = stat.max(v.abs());
+        }
+        let mut compl = 0.0f64;
+        for r in &ls.rows {
+            if let LsRow::In(i) = *r {
+                compl = compl.max((ls.lam_in[i] * self.cin[i]).abs());
+            }
+        }
+        for j in 0..n {
+            let l = ls.lam_b[j];
+            let gap = if l > 0.0 {
+                self.x[j] - self.lo[j]
+            } else if l < 0.0 {
+                self.hi[j] - self.x[j]
+            } else {
+                0.0
+            };
+            if gap.is_finite() {
+                compl = compl.max((l * gap).abs());
+            }
+        }
+        Some(stat.max(compl))
+    }
+
     fn dir_b_dir(&self) -> f64 {
         let n = self.d.n;
         let mut s = 0.0;
@@ -798,7 +978,9 @@ impl Sqp {
         let eta = self.o.armijo;
         let mut alpha = 1.0f64;
         let mut trials = 0usize;
-        let mut soc_tried = !self.o.second_order_correction || meq + min == 0;
+        let mut soc_tried = !self.o.second_order_correction
+            || self.o.max_second_order_corrections == 0
+            || meq + min == 0;
         let dmax = inf_norm(&self.dir);
         let xmax = inf_norm(&self.x);
         loop {
@@ -824,20 +1006,28 @@ impl Sqp {
                 soc_tried = true;
                 // Same QP with the constraints shifted to their values at x + d:
                 // Jeq d' + (ceq(x+d) - Jeq d) = 0, Jin d' + (cin(x+d) - Jin d) >= 0.
-                for i in 0..meq {
-                    self.qbeq[i] = dot(&self.jeq[i * n..(i + 1) * n], &self.dir) - self.ceqt[i];
-                }
-                for i in 0..min {
-                    self.qbin[i] = dot(&self.qcin[i * n..(i + 1) * n], &self.dir) - self.cint[i];
-                }
-                let soc = self.qp.solve_with_hint(
-                    &self.b, &self.g, &self.jeq, &self.qbeq, &self.qcin, &self.qbin, &self.hint,
-                );
-                if soc.is_ok() {
+                // Repeated from the corrected step while the merit keeps falling.
+                self.soc_step.copy_from_slice(&self.dir);
+                let mut phi_prev = phit;
+                for _ in 0..self.o.max_second_order_corrections {
+                    for i in 0..meq {
+                        self.qbeq[i] =
+                            dot(&self.jeq[i * n..(i + 1) * n], &self.soc_step) - self.ceqt[i];
+                    }
+                    for i in 0..min {
+                        self.qbin[i] =
+                            dot(&self.qcin[i * n..(i + 1) * n], &self.soc_step) - self.cint[i];
+                    }
+                    let soc = self.qp.solve_with_hint(
+                        &self.b, &self.g, &self.jeq, &self.qbeq, &self.qcin, &self.qbin, &self.hint,
+                    );
+                    if soc.is_err() || self.nfev >= self.o.max_nfev {
+                        break;
+                    }
                     trials += 1;
-                    let xs = self.qp.x();
-                    for (i, xsi) in xs.iter().enumerate() {
-                        self.xt[i] = (self.x[i] + xsi).clamp(self.lo[i], self.hi[i]);
+                    self.soc_step.copy_from_slice(self.qp.x());
+                    for i in 0..n {
+                        self.xt[i] = (self.x[i] + self.soc_step[i]).clamp(self.lo[i], self.hi[i]);
                     }
                     let fs = eval(p, &self.xt, &mut self.ceqt, &mut self.cint, &mut self.nfev);
                     let phis = self.merit(fs, &self.ceqt, &self.cint);
@@ -845,6 +1035,11 @@ impl Sqp {
                         self.accept_trial(fs);
                         return LineSearch::Accepted;
                     }
+                    // stop correcting when the merit no longer falls (NaN included)
+                    if phis.is_nan() || phis >= phi_prev {
+                        break;
+                    }
+                    phi_prev = phis;
                 }
             }
             if trials >= self.o.max_backtracks {
