@@ -358,6 +358,9 @@ pub struct VectorSpec {
     /// Parameterisation.
     #[serde(default = "default_param")]
     pub param: Parameterisation,
+    /// Temperature terms to fit: `none` (default), `linear`, `quadratic`.
+    #[serde(default)]
+    pub temperature: TemperatureOrder,
 }
 
 /// Angle-and-invariant calibration settings (`method = "invariant"`): the stand records
@@ -792,6 +795,7 @@ impl MethodSpec {
             Self::Vector(s) => Ok(Box::new(crate::vector::VectorMethod {
                 param: s.param,
                 field: model::EarthField::from_degrees(site.b, site.dip_deg),
+                temperature: s.temperature,
             })),
             Self::Rbf(s) => {
                 let d = crate::rbf_comp::RbfMethod::default();

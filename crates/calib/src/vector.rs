@@ -8,7 +8,11 @@ use crate::calibration::{Calibration, Fit, SensorCalibration};
 use crate::error::{Error, Result};
 use crate::method::{FitData, Method};
 use crate::report::{FitReport, SolverReport, Termination};
-use model::{EarthField, Observation, Parameterisation};
+use model::{
+    EarthField, Observation, Parameterisation, SensorErrors, SensorTemperature, TemperatureModel,
+    TemperatureOrder,
+};
+use nalgebra::Vector3;
 use std::time::Instant;
 
 /// The vector calibration method.
@@ -19,6 +23,114 @@ pub struct VectorMethod {
     pub param: Parameterisation,
     /// The stand's earth field (B, DIP), which gives the reference field vectors.
     pub field: EarthField,
+    /// Temperature terms (`none`: the readings' temperatures are ignored). With `linear`
+    /// or `quadratic` each sensor's `K(T) = K0 D(T)`, `O(T)` (docs/MODEL.md section 8) is
+    /// fitted to its raw readings by Levenberg-Marquardt, started from the closed-form fit
+    /// without temperature terms; T0 is the mean recorded temperature.
+    pub temperature: TemperatureOrder,
+}
+
+/// One sensor's raw-reading residuals `K0 D(dT_i) x_i + O(dT_i) - reading_i` with the
+/// temperature terms (the maximum-likelihood objective under white Gaussian noise), for
+/// trr; its Jacobian by finite differences (the model is nearly linear: a few iterations).
+struct ThermalVectorProblem<'a> {
+    param: Parameterisation,
+    order: TemperatureOrder,
+    x: &'a [Vector3<f64>],
+    readings: &'a [Vector3<f64>],
+    dts: &'a [f64],
+}
+
+impl ThermalVectorProblem<'_> {
+    fn unpack(&self, p: &[f64]) -> (SensorErrors, SensorTemperature) {
+        let ns = self.param.n_sensor();
+        (
+            self.param.unpack(&p[..ns]),
+            SensorTemperature::unpack(self.order, &p[ns..]),
+        )
+    }
+}
+
+impl trr::Problem for ThermalVectorProblem<'_> {
+    fn dims(&self) -> (usize, usize) {
+        (
+            3 * self.x.len(),
+            self.param.n_sensor() + self.order.n_terms(),
+        )
+    }
+    fn residuals(&mut self, p: &[f64], out: &mut [f64]) {
+        let (base, temp) = self.unpack(p);
+        for (i, ((x, y), dt)) in self.x.iter().zip(self.readings).zip(self.dts).enumerate() {
+            let r = temp.errors_at(&base, *dt).apply(x) - y;
+            out[3 * i..3 * i + 3].copy_from_slice(r.as_slice());
+        }
+    }
+}
+
+/// Fit one sensor with temperature terms from the plain fit `start`.
+fn fit_thermal(
+    param: Parameterisation,
+    order: TemperatureOrder,
+    start: &SensorErrors,
+    x: &[Vector3<f64>],
+    readings: &[Vector3<f64>],
+    dts: &[f64],
+    stage: &str,
+) -> Result<(SensorErrors, SensorTemperature, SolverReport)> {
+    let t0 = Instant::now();
+    let mut x0 = param.pack(start)?;
+    SensorTemperature::default().pack_into(order, &mut x0);
+    let mut problem = ThermalVectorProblem {
+        param,
+        order,
+        x,
+        readings,
+        dts,
+    };
+    let options = trr::Options::default().method(trr::Method::Auto);
+    let rep = trr::least_squares(&mut problem, &x0, None, &options)?;
+    let (base, temp) = problem.unpack(&rep.x);
+    let report = SolverReport {
+        stage: stage.into(),
+        solver: "trr".into(),
+        iterations: rep.iterations,
+        nfev: rep.nfev + rep.nfev_jac,
+        njev: rep.njev,
+        initial_cost: rep.initial_cost,
+        final_cost: rep.cost,
+        optimality: rep.optimality,
+        status: rep.status.to_string(),
+        termination: (&rep.status).into(),
+        success: rep.status.is_success(),
+        time_s: t0.elapsed().as_secs_f64(),
+    };
+    Ok((base, temp, report))
+}
+
+/// The distinct recorded temperatures a temperature fit of `order` needs at the least: one
+/// more than the polynomial's degree (two for a slope, three for a curvature).
+fn check_temperature_spread(order: TemperatureOrder, temps: &[f64]) -> Result<()> {
+    let needed = match order {
+        TemperatureOrder::None => return Ok(()),
+        TemperatureOrder::Linear => 2,
+        TemperatureOrder::Quadratic => 3,
+    };
+    let mut distinct: Vec<f64> = temps.to_vec();
+    distinct.sort_by(f64::total_cmp);
+    // readings within 0.01 degC count as one temperature (a stand's thermometer resolution)
+    distinct.dedup_by(|a, b| (*a - *b).abs() < 0.01);
+    if distinct.len() < needed {
+        return Err(Error::Invalid(format!(
+            "a {order} temperature fit needs positions at {needed} or more distinct temperatures (the stand has {}: {}); its temperature terms are not determined",
+            distinct.len(),
+            distinct
+                .iter()
+                .map(|t| format!("{t} degC"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
+    }
+    Ok(())
 }
 
 impl Method for VectorMethod {
@@ -44,11 +156,62 @@ impl Method for VectorMethod {
         }
         let probe = bound::fit_probe(self.param, &obs, &self.field)
             .map_err(|e| Error::Invalid(format!("vector calibration: {e}")))?;
+        let mut stages = Vec::new();
+        let (probe, temperature) = if self.temperature.is_some() {
+            let t0_c = model::temperature::mean_temperature([("training", obs.as_slice())])?;
+            let at = TemperatureModel::zero(self.temperature, t0_c);
+            let dts = obs
+                .iter()
+                .enumerate()
+                .map(|(i, o)| at.dt(o.temp_c, || format!("training position {i}")))
+                .collect::<std::result::Result<Vec<f64>, _>>()?;
+            check_temperature_spread(
+                self.temperature,
+                &dts.iter().map(|d| d + t0_c).collect::<Vec<_>>(),
+            )?;
+            let (u, v) = bound::reference_vectors(&obs, &self.field)
+                .map_err(|e| Error::Invalid(format!("vector calibration: {e}")))?;
+            let g: Vec<_> = obs.iter().map(|o| o.g).collect();
+            let m: Vec<_> = obs.iter().map(|o| o.m).collect();
+            let order = self.temperature;
+            let (acc, tacc, ra) = fit_thermal(
+                self.param,
+                order,
+                &probe.acc,
+                &u,
+                &g,
+                &dts,
+                "accelerometer with temperature terms",
+            )?;
+            let (mag, tmag, rm) = fit_thermal(
+                self.param,
+                order,
+                &probe.mag,
+                &v,
+                &m,
+                &dts,
+                "magnetometer with temperature terms",
+            )?;
+            stages.extend([ra, rm]);
+            (
+                model::ProbeErrors { acc, mag },
+                Some(TemperatureModel {
+                    order,
+                    t0_c,
+                    coefficients: model::ProbeTemperature {
+                        acc: tacc,
+                        mag: tmag,
+                    },
+                }),
+            )
+        } else {
+            (probe, None)
+        };
         let calibration = Calibration::Sensor(SensorCalibration {
             parameterisation: self.param,
             acc: probe.acc,
             mag: Some(probe.mag),
-            temperature: None,
+            temperature,
         });
         let (az, _) = crate::method::drop_near_vertical(data.azimuth);
         let ev = calibration.evaluate(data.tilt, &az)?;
@@ -59,7 +222,9 @@ impl Method for VectorMethod {
         let sg = bound::fit::residual_sigma(&probe.acc, self.param, "Kg", &u, &g).ok();
         let sm = bound::fit::residual_sigma(&probe.mag, self.param, "Km", &v, &m).ok();
         let mut warnings = Vec::new();
-        if let (Some(sg), Some(sm)) = (sg, sm) {
+        if temperature.is_none()
+            && let (Some(sg), Some(sm)) = (sg, sm)
+        {
             warnings.push(format!(
                 "noise estimated from the fit residuals: sigma_g = {sg:.3e}, sigma_m = {sm:.3e} (raw units per component)"
             ));
@@ -78,14 +243,19 @@ impl Method for VectorMethod {
             success: true,
             time_s: t0.elapsed().as_secs_f64(),
         };
+        stages.insert(0, stage);
         Ok(Fit {
             calibration,
             report: FitReport {
                 method: "vector".into(),
                 objective: "vector".into(),
                 parameterisation: self.param.name().into(),
-                start: "none (closed form)".into(),
-                stages: vec![stage],
+                start: if temperature.is_some() {
+                    "the closed-form fit without temperature terms".into()
+                } else {
+                    "none (closed form)".into()
+                },
+                stages,
                 parameters: Vec::new(),
                 identifiability: None,
                 train_inclination: ev.inclination,

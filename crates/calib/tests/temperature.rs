@@ -400,3 +400,93 @@ fn temperature_columns_match_finite_differences_at_a_fit() {
     }
     assert_eq!(checked, 2 * 12);
 }
+
+fn vector(temperature: TemperatureOrder) -> calib::VectorMethod {
+    calib::VectorMethod {
+        param: Parameterisation::Symmetric,
+        field: model::EarthField::from_degrees(1.0, 60.0),
+        temperature,
+    }
+}
+
+/// The efficient estimator with temperature terms: at the sweep's largest drift the
+/// compensated vector calibration keeps its no-drift errors (the drift is in its model, so
+/// on the same positions and noise the errors agree to the solver's tolerance), the plain
+/// one does not; without noise its offset slopes are the simulated drift.
+#[test]
+fn compensated_vector_calibration_undoes_the_largest_drift() {
+    let (none, max) = (drifting(0.0), drifting(1.0));
+    let comp = vector(TemperatureOrder::Linear);
+    let plain = vector(TemperatureOrder::None);
+    let (c0, ca0) = mean_errors(&comp, &none, &SEEDS);
+    let (c1, ca1) = mean_errors(&comp, &max, &SEEDS);
+    let (p0, pa0) = mean_errors(&plain, &none, &SEEDS);
+    let (p1, pa1) = mean_errors(&plain, &max, &SEEDS);
+    for (k, set) in ["noisy", "clean"].into_iter().enumerate() {
+        println!(
+            "vector {set}: tilt compensated {:.5} -> {:.5}, uncompensated {:.5} -> {:.5}; azimuth compensated {:.5} -> {:.5}, uncompensated {:.5} -> {:.5} deg",
+            c0[k], c1[k], p0[k], p1[k], ca0[k], ca1[k], pa0[k], pa1[k]
+        );
+        assert!(c1[k] <= 1.10 * c0[k], "{set} tilt: {c1:?} vs {c0:?}");
+        assert!(ca1[k] <= 1.10 * ca0[k], "{set} azimuth: {ca1:?} vs {ca0:?}");
+        assert!(p1[k] > 1.10 * p0[k], "{set} tilt: {p1:?} vs {p0:?}");
+        assert!(pa1[k] > 1.10 * pa0[k], "{set} azimuth: {pa1:?} vs {pa0:?}");
+    }
+    let sc = drifting(1.0);
+    let st = |set, role| sc.stand(set, role, 100, 5, false).unwrap().observations();
+    let (tilt, az) = (st(Set::Tilt, Role::Train), st(Set::Azimuth, Role::Train));
+    let fit = comp
+        .fit(&FitData {
+            tilt: &tilt,
+            azimuth: &az,
+        })
+        .unwrap();
+    let Calibration::Sensor(c) = &fit.calibration else {
+        panic!("a sensor calibration")
+    };
+    let t = c.temperature.expect("a temperature model");
+    // noise-free readings, an exact model: LM's tolerances (1e-8 relative) leave the
+    // slopes within ~1e-10 of the truth; 1e-9 is the tolerance
+    for (got, want) in t.coefficients.acc.o1.iter().zip([3e-4, -3e-4, 1.5e-4]) {
+        assert!((got - want).abs() < 1e-9, "Og_o1 {:?}", t.coefficients.acc.o1);
+    }
+    for (got, want) in t.coefficients.mag.o1.iter().zip([2e-5, -2e-5, 1e-5]) {
+        assert!((got - want).abs() < 1e-9, "Om_o1 {:?}", t.coefficients.mag.o1);
+    }
+}
+
+/// A stand at one temperature determines no slope: the vector calibration says so, naming
+/// the temperatures it found, instead of returning arbitrary coefficients.
+#[test]
+fn vector_calibration_needs_a_temperature_spread() {
+    let sc = drifting(1.0);
+    let mut obs = sc
+        .stand(Set::Azimuth, Role::Train, 40, 3, true)
+        .unwrap()
+        .observations();
+    for o in &mut obs {
+        o.temp_c = Some(25.0);
+    }
+    let err = vector(TemperatureOrder::Linear)
+        .fit(&FitData {
+            tilt: &obs,
+            azimuth: &obs,
+        })
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("2 or more distinct temperatures") && err.contains("25 degC"),
+        "{err}"
+    );
+    for o in &mut obs {
+        o.temp_c = None;
+    }
+    let err = vector(TemperatureOrder::Linear)
+        .fit(&FitData {
+            tilt: &obs,
+            azimuth: &obs,
+        })
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("training position 0"), "{err}");
+}
