@@ -293,11 +293,38 @@ mod tests {
         (s, l, all)
     }
 
+    /// Leave-one-out MSE of the ridge design with the hidden layer fixed, by `N` refits of
+    /// the output layer (no division by `1 - H_ii`, so accurate where the closed forms are
+    /// not): the arbiter of a tie.
+    fn brute_force_loo_mse(set: &rbf::Dataset, spread: f64, lambda: f64) -> f64 {
+        let (n, d, q) = (set.n_samples, set.n_inputs, set.n_outputs);
+        let mut sse = 0.0;
+        let mut pred = vec![0.0; q];
+        for i in 0..n {
+            let keep: Vec<usize> = (0..n).filter(|&j| j != i).collect();
+            let x: Vec<f64> = keep.iter().flat_map(|&j| set.input(j).to_vec()).collect();
+            let y: Vec<f64> = keep.iter().flat_map(|&j| set.target(j).to_vec()).collect();
+            let sub = rbf::Dataset::new(&x, &y, n - 1, d, q).unwrap();
+            let net = rbf::fit_output_layer(&sub, set.inputs, spread, lambda, None).unwrap();
+            net.predict(set.input(i), &mut pred).unwrap();
+            sse += set
+                .target(i)
+                .iter()
+                .zip(&pred)
+                .map(|(t, p)| (t - p) * (t - p))
+                .sum::<f64>();
+        }
+        sse / (n * q) as f64
+    }
+
     /// On the paper reproduction's trials (experiments/paper.toml: seed 7, trial seed
     /// `derive_seed(7, [t])`), the cross-validated RBF picks the same (spread, lambda) as the
     /// per-candidate search, or one whose score by that search is equal within 1e-7
-    /// relative (a tie within rounding: the two closed forms differ by at most 9e-9 relative
-    /// on these trials, where the QR path's leverages lose digits at lambda = 1e-8).
+    /// relative: a tie within that search's rounding. (Where they differ it is at the
+    /// smallest spread, a nearly diagonal kernel, lambda 1e-8 against 1e-6: there
+    /// 1 - H_ii is ~1e-8 and the QR path's leverages, exact to ~N eps = 2e-14, leave its
+    /// scores uncertain by up to ~4e-6 relative.) A tie is then settled by brute force:
+    /// the eigen path's pick must be the better one by `N` refits, or equal to 1e-12.
     fn same_selection_on_paper_trials(trials: std::ops::Range<u64>) {
         let method = RbfMethod {
             cv: true,
@@ -324,6 +351,23 @@ mod tests {
                 assert!(
                     (a - b).abs() <= 1e-7 * a,
                     "trial {t}: eigen path picks spread #{s_new} lambda #{l_new} (QR score {b:e}), the QR path spread #{s_old} lambda #{l_old} ({a:e})"
+                );
+                let eig = |s: usize, l: usize| sel.scores[l * ns + s].cv_mse;
+                eprintln!(
+                    "trial {t}: tie: eigen path spread #{s_new} lambda #{l_new} (eigen {:.15e}, QR {b:.15e}), QR path spread #{s_old} lambda #{l_old} (eigen {:.15e}, QR {a:.15e})",
+                    eig(s_new, l_new),
+                    eig(s_old, l_old)
+                );
+                let (bf_new, bf_old) = (
+                    brute_force_loo_mse(&set, candidates[s_new], CV_LAMBDAS[l_new]),
+                    brute_force_loo_mse(&set, candidates[s_old], CV_LAMBDAS[l_old]),
+                );
+                eprintln!("  brute force: eigen pick {bf_new:.15e}, QR pick {bf_old:.15e}");
+                // 1e-12: the refits solve near-identity ridge systems (condition ~1), a
+                // hundred sums of 100 terms each
+                assert!(
+                    bf_new <= bf_old * (1.0 + 1e-12),
+                    "trial {t}: by brute force the QR path's pick is better"
                 );
                 ties += 1;
             }

@@ -243,6 +243,8 @@ struct KernelEigen<'a> {
     data: &'a Dataset<'a>,
     /// The (standardised) inputs the kernel is built on.
     z: Cow<'a, [f64]>,
+    /// The targets, column-major `n x q` (`y[o * n + i]`).
+    y: Vec<f64>,
     /// Kernel, lower triangle (all that the eigensolver reads).
     k: Mat<f64>,
     /// Eigenvectors `Q` (column-major, as faer stores them).
@@ -282,9 +284,13 @@ impl<'a> KernelEigen<'a> {
             Par::Seq,
             params,
         ));
+        let y = (0..q)
+            .flat_map(|o| data.targets.iter().skip(o).step_by(q).copied())
+            .collect();
         Self {
             data,
             z,
+            y,
             k: Mat::zeros(n, n),
             q: Mat::zeros(n, n),
             s: Diag::zeros(n),
@@ -333,11 +339,7 @@ impl<'a> KernelEigen<'a> {
             }
             self.c[j] = col.iter().sum();
             for o in 0..q {
-                self.g[o * n + j] = col
-                    .iter()
-                    .zip(data.targets.iter().skip(o).step_by(q))
-                    .map(|(v, y)| v * y)
-                    .sum();
+                self.g[o * n + j] = dot(col, &self.y[o * n..(o + 1) * n]);
             }
         }
         Ok(())
@@ -411,6 +413,26 @@ fn col_mut(m: &mut Mat<f64>, j: usize) -> &mut [f64] {
         .try_as_col_major_mut()
         .expect("an owned faer matrix is column-major")
         .as_slice_mut()
+}
+
+/// `x' y` with four partial sums (vectorises; the order is fixed, so results are
+/// reproducible).
+#[inline]
+fn dot(x: &[f64], y: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (xc, yc) = (x.chunks_exact(4), y.chunks_exact(4));
+    let tail: f64 = xc
+        .remainder()
+        .iter()
+        .zip(yc.remainder())
+        .map(|(a, b)| a * b)
+        .sum();
+    for (a, b) in xc.zip(yc) {
+        for k in 0..4 {
+            acc[k] += a[k] * b[k];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 #[inline]

@@ -136,6 +136,22 @@ fn paper_trial_grid_matches_the_qr_closed_form() {
         }
     }
     eprintln!("largest difference / tolerance: {worst:.3}");
+    // Where the two closed forms differ most (the smallest spread, lambda = 1e-8: a nearly
+    // diagonal kernel, 1 - H_ii ~ 1e-8), N refits of the output layer, which divide by
+    // nothing, side with the eigen path: to 1e-11 of the largest residual (near-identity
+    // ridge systems, condition ~1, whose solutions carry ~1e-14; the margin covers the
+    // activations of the refits, computed afresh).
+    let (spread, lambda) = (CV_SPREADS[0] * scale, CV_LAMBDAS[0]);
+    let eig = ridge_loo_errors(&data, &ridge(spread, 1.0), &[lambda]).unwrap();
+    let (net, _) = fit(&data, &ridge(spread, lambda)).unwrap();
+    let brute = brute_force_fixed_hidden(&data, &net, spread, lambda);
+    let big = max_abs(&brute);
+    for (k, (a, b)) in eig[0].residuals.iter().zip(&brute).enumerate() {
+        assert!(
+            (a - b).abs() <= 1e-11 * big,
+            "residual {k}: eigen {a} brute {b}"
+        );
+    }
 }
 
 /// What calib did before: `select_spread` per lambda, strict comparison across lambdas.
