@@ -54,13 +54,13 @@ pub enum Error {
     Model(#[from] model::Error),
     /// The least-squares solver failed.
     #[error("TRR solver: {0}")]
-    Trr(#[from] trr::Error),
+    Trr(trr::Error),
     /// The SQP solver failed.
     #[error("SQP solver: {0}")]
-    Sqp(#[from] sqp::Error),
+    Sqp(sqp::Error),
     /// The RBF design failed.
     #[error("RBF network: {0}")]
-    Rbf(#[from] rbf::Error),
+    Rbf(rbf::Error),
     /// A linear-algebra failure in the identifiability analysis.
     #[error("identifiability analysis: {0}")]
     Linalg(String),
@@ -71,3 +71,22 @@ pub enum Error {
 
 /// Result with the calibration [`Error`].
 pub type Result<T> = std::result::Result<T, Error>;
+
+// The solvers' errors are part of the message ("TRR solver: ..."), not separate sources, so
+// an error chain prints them once (`#[from]` would make them sources and `{:#}` would
+// repeat them).
+impl From<trr::Error> for Error {
+    fn from(e: trr::Error) -> Self {
+        Self::Trr(e)
+    }
+}
+impl From<sqp::Error> for Error {
+    fn from(e: sqp::Error) -> Self {
+        Self::Sqp(e)
+    }
+}
+impl From<rbf::Error> for Error {
+    fn from(e: rbf::Error) -> Self {
+        Self::Rbf(e)
+    }
+}

@@ -451,7 +451,7 @@ pub(crate) fn refine(
     let rep = trr::least_squares(&mut prob, &le.reduce(&inner.x), None, &o).map_err(|e| {
         Error::Solver {
             stage: "joint refinement",
-            source: e,
+            cause: e,
         }
     })?;
     let (rows, params) = trr::Problem::dims(&prob);

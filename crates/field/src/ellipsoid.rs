@@ -277,7 +277,7 @@ pub fn refine(start: &Ellipsoid, v: &[Vector3<f64>]) -> Result<(Ellipsoid, trr::
     let report =
         trr::least_squares(&mut Refine { u: &u }, &x0, None, &opts).map_err(|e| Error::Solver {
             stage: "ellipsoid refinement",
-            source: e,
+            cause: e,
         })?;
     let x = &report.x;
     let e = Ellipsoid {

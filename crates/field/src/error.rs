@@ -166,12 +166,12 @@ pub enum Error {
     #[error("non-linear order {0} is not supported: use 0 (off), 1 (cubic) or 2 (cubic + quintic)")]
     NonLinearOrder(usize),
     /// The solver failed.
-    #[error("{stage}: {source}")]
+    #[error("{stage}: {cause}")]
     Solver {
         /// Which stage.
         stage: &'static str,
-        /// The solver's error.
-        source: trr::Error,
+        /// The solver's error (in the message, not a separate source: printed once).
+        cause: trr::Error,
     },
     /// The error model failed (a singular sensitivity matrix).
     #[error(transparent)]

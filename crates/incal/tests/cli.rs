@@ -426,3 +426,35 @@ fn sweep_and_reproduce_refuse_each_others_folders() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("incal sweep"));
 }
+
+/// An error wrapped by another layer is printed once: the chain does not repeat the
+/// solver's message ("TRR solver: X: X" before), and the exit status is 1.
+#[test]
+fn error_chains_do_not_repeat_their_text() {
+    let d = tempfile::tempdir().unwrap();
+    let stand = d.path().join("s.csv");
+    let out = incal()
+        .args(["simulate", "--positions", "30", "--out"])
+        .arg(&stand)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    for (flags, needle) in [
+        (vec!["--tol", "1e-30"], "must be >= machine epsilon"),
+        (vec!["--max-nfev", "0"], "max_nfev must be >= 1"),
+    ] {
+        let out = incal()
+            .arg("calibrate")
+            .arg("--data")
+            .arg(&stand)
+            .args(&flags)
+            .arg("--out")
+            .arg(d.path().join("p.json"))
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(1), "{flags:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(err.matches(needle).count(), 1, "{err}");
+        assert_eq!(err.matches("TRR solver").count(), 1, "{err}");
+    }
+}

@@ -88,12 +88,12 @@ pub enum Error {
         value: u32,
     },
     /// A true sensitivity matrix that cannot be inverted (the correction eqs 17/18 need it).
-    #[error("{key} must be invertible: {source}")]
+    #[error("{key} must be invertible: {cause}")]
     Singular {
         /// Setting.
         key: String,
-        /// The model's diagnosis.
-        source: model::Error,
+        /// The model's diagnosis (in the message, not a separate source: printed once).
+        cause: model::Error,
     },
     /// A temperature scale drift that makes a sensor's scale non-positive inside the range.
     #[error(

@@ -567,9 +567,9 @@ fn given(key: &str, s: &GivenSensor, name: &'static str) -> Result<()> {
     finite_all(&format!("{key}.o"), &s.o)?;
     s.to_sensor()
         .corrector(name)
-        .map_err(|source| Error::Singular {
+        .map_err(|cause| Error::Singular {
             key: format!("{key}.k"),
-            source,
+            cause,
         })?;
     Ok(())
 }
