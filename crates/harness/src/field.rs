@@ -18,7 +18,8 @@
 //! - the **noise floor**: the device's true `(Kg, Og, Km, Om)` and true pointing axis (what
 //!   a perfect calibration scores on these shots);
 //! - the **stand**: the same seed's simulated stand (same device) calibrated by Method I
-//!   joint (TRR on the inclination and azimuth errors against the stand's references),
+//!   joint (TRR on the inclination and azimuth errors against the stand's references) and
+//!   by the vector calibration (all three components of every reading, toolface recorded),
 //!   applied to the shots with the named body axis as pointing axis (a stand calibrates the
 //!   sensors in the stand's frame and never sees the laser's misalignment), and once more
 //!   with the device's true pointing axis (what the stand's sensor calibration alone is
@@ -306,8 +307,10 @@ impl FieldPlan {
         let mut r: Vec<String> = self.methods.iter().map(|m| m.label.clone()).collect();
         r.push(FLOOR.into());
         if self.stand {
-            r.push(STAND_NAMED.into());
-            r.push(STAND_TRUE.into());
+            for (name, _) in stand_specs() {
+                r.push(format!("stand ({name}), named axis"));
+                r.push(format!("stand ({name}), true axis"));
+            }
         }
         r
     }
@@ -315,10 +318,6 @@ impl FieldPlan {
 
 /// The label of the noise-floor rows.
 pub const FLOOR: &str = "noise floor (true calibration)";
-/// The label of the stand rows with the named pointing axis.
-pub const STAND_NAMED: &str = "stand, named axis";
-/// The label of the stand rows with the true pointing axis.
-pub const STAND_TRUE: &str = "stand, true axis";
 
 /// A layout a field calibration can work with (the same limits as the field crate's
 /// errors, checked before any trial runs).
@@ -640,11 +639,24 @@ fn field_record(base: FieldRecord, m: &FieldMethod, shots: &Shots) -> FieldRecor
     }
 }
 
-/// The stand method of the comparison: Method I joint (TRR on inclination and azimuth
-/// errors), full K per sensor (the device's misalignments and the rotation between the
-/// sensors are not symmetric).
-pub fn stand_spec() -> MethodSpec {
-    MethodSpec::Trr(TrrSpec::new(Objective::Joint, Parameterisation::Full))
+/// The stand methods of the comparison, with their row names: Method I joint (TRR on
+/// inclination and azimuth errors) and the vector calibration (the efficient estimator of
+/// a stand that records the toolface), full K per sensor (the device's misalignments and
+/// the rotation between the sensors are not symmetric).
+pub fn stand_specs() -> [(&'static str, MethodSpec); 2] {
+    [
+        (
+            "Method I joint",
+            MethodSpec::Trr(TrrSpec::new(Objective::Joint, Parameterisation::Full)),
+        ),
+        (
+            "vector calibration",
+            MethodSpec::Vector(calib::VectorSpec {
+                param: Parameterisation::Full,
+                temperature: model::TemperatureOrder::None,
+            }),
+        ),
+    ]
 }
 
 /// Fit the stand of `seed` and return its `(acc, mag)` calibration.
@@ -691,16 +703,20 @@ pub fn run(plan: &FieldPlan) -> Result<FieldRun> {
         .cells
         .iter()
         .map(|c| {
-            stand_spec()
-                .build(&Site {
-                    b: c.scenario.b,
-                    dip_deg: c.scenario.dip_deg,
-                    identify: false,
+            stand_specs()
+                .into_iter()
+                .map(|(name, spec)| {
+                    spec.build(&Site {
+                        b: c.scenario.b,
+                        dip_deg: c.scenario.dip_deg,
+                        identify: false,
+                    })
+                    .map_err(|e| Error::Invalid {
+                        file: plan.name.clone(),
+                        message: format!("{}: the stand method {name}: {e}", c.describe()),
+                    })
                 })
-                .map_err(|e| Error::Invalid {
-                    file: plan.name.clone(),
-                    message: format!("{}: the stand method: {e}", c.describe()),
-                })
+                .collect::<Result<Vec<_>>>()
         })
         .collect::<Result<Vec<_>>>()?;
     let jobs: Vec<(usize, usize)> = (0..plan.cells.len())
@@ -748,29 +764,32 @@ pub fn run(plan: &FieldPlan) -> Result<FieldRun> {
                 "noise floor",
             ));
             if plan.stand {
-                match stand_fit(&sims[c], stand_methods[c].as_ref(), seed) {
-                    Ok((acc, mag, ok, status)) => {
-                        let named = shots.pointing_axis.unit();
-                        for (row, p) in [(k + 1, named), (k + 2, shots.pointing)] {
-                            let mut r = fixed_record(
-                                base(row),
-                                fixed_loo(&shots.shots, &acc, &mag, &p),
-                                "stand",
-                            );
-                            if !ok && r.outcome == Outcome::Ok {
-                                r.outcome = Outcome::NotConverged;
-                                r.message = format!("stand solve: {status}");
+                for (s, method) in stand_methods[c].iter().enumerate() {
+                    let (named_row, true_row) = (k + 1 + 2 * s, k + 2 + 2 * s);
+                    match stand_fit(&sims[c], method.as_ref(), seed) {
+                        Ok((acc, mag, ok, status)) => {
+                            let named = shots.pointing_axis.unit();
+                            for (row, p) in [(named_row, named), (true_row, shots.pointing)] {
+                                let mut r = fixed_record(
+                                    base(row),
+                                    fixed_loo(&shots.shots, &acc, &mag, &p),
+                                    "stand",
+                                );
+                                if !ok && r.outcome == Outcome::Ok {
+                                    r.outcome = Outcome::NotConverged;
+                                    r.message = format!("stand solve: {status}");
+                                }
+                                out.push(r);
                             }
-                            out.push(r);
                         }
-                    }
-                    Err(e) => {
-                        for row in [k + 1, k + 2] {
-                            out.push(FieldRecord {
-                                outcome: Outcome::Failed,
-                                message: e.clone(),
-                                ..base(row)
-                            });
+                        Err(e) => {
+                            for row in [named_row, true_row] {
+                                out.push(FieldRecord {
+                                    outcome: Outcome::Failed,
+                                    message: e.clone(),
+                                    ..base(row)
+                                });
+                            }
                         }
                     }
                 }
@@ -1150,7 +1169,8 @@ statistic on the same noisy shots with one fixed calibration, nothing refitted: 
 the device's true (Kg, Og, Km, Om) and true pointing axis (what a perfect calibration \
 scores; the noise floor); the `stand` rows are the same seed's simulated stand (the same \
 device, {} training positions per set) calibrated by Method I joint (TRR on inclination and \
-azimuth errors, full K), applied to the shots with the named body axis as the pointing axis \
+azimuth errors, full K) and by the vector calibration (the efficient estimator of a stand \
+that records the toolface, full K), each applied to the shots with the named body axis as the pointing axis \
 (a stand calibrates the sensors in its own frame and does not see the laser's misalignment) \
 and with the device's true pointing axis (what the stand's sensor calibration alone is \
 worth).\n\n\

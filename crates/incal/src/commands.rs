@@ -95,7 +95,8 @@ fn parse_role(s: &str) -> std::result::Result<Role, String> {
 /// Arguments of `incal angles`.
 #[derive(Args, Debug)]
 pub struct AnglesArgs {
-    /// Stand CSV file.
+    /// Stand CSV file, or a shots CSV (a `group` column; then --params is a field
+    /// parameter file from `incal calibrate-field`).
     #[arg(long)]
     pub data: PathBuf,
     /// Parameter file (JSON) from `incal calibrate`; without it the raw outputs are used.
@@ -104,6 +105,38 @@ pub struct AnglesArgs {
     /// Print only the summary statistics, not one line per position.
     #[arg(long)]
     pub summary: bool,
+    /// Print a JSON array instead: one record per input row, in input order, with
+    /// `inc_deg` (from vertical down), `az_deg` and `tf_deg` (null where undefined).
+    #[arg(long, conflicts_with = "summary")]
+    pub json: bool,
+}
+
+/// Whether `path` is a shots CSV (its header has a `group` column and no `inc_deg`), as
+/// opposed to a stand CSV. Unreadable files are left to the readers' errors.
+fn is_shots_file(path: &std::path::Path) -> bool {
+    use std::io::BufRead;
+    let Ok(f) = std::fs::File::open(path) else {
+        return false;
+    };
+    let mut first = String::new();
+    if std::io::BufReader::new(f).read_line(&mut first).is_err() {
+        return false;
+    }
+    let cols: Vec<String> = first
+        .trim_start_matches('\u{feff}')
+        .split(',')
+        .map(|c| c.trim().trim_matches('"').to_ascii_lowercase())
+        .collect();
+    cols.iter().any(|c| c == "group") && !cols.iter().any(|c| c == "inc_deg")
+}
+
+/// One row of `angles --json`.
+#[derive(serde::Serialize)]
+struct AngleRecord {
+    row: usize,
+    inc_deg: f64,
+    az_deg: Option<f64>,
+    tf_deg: Option<f64>,
 }
 
 /// Arguments of `incal calibrate`.
@@ -422,7 +455,21 @@ fn load_calibration(path: &Path) -> Result<ParamsFile> {
 
 /// `incal angles`.
 pub fn angles(a: &AnglesArgs) -> Result<()> {
+    if is_shots_file(&a.data) {
+        let Some(params) = &a.params else {
+            anyhow::bail!(
+                "{} is a shots file (it has a group column): give --params, a field parameter file from `incal calibrate-field`",
+                a.data.display()
+            );
+        };
+        return crate::field_cmd::angles_field(&crate::field_cmd::AnglesFieldArgs {
+            shots: a.data.clone(),
+            params: params.clone(),
+            json: a.json,
+        });
+    }
     let rows = stand::read(&a.data)?;
+    let mut records = Vec::new();
     let cal = match &a.params {
         Some(p) => Some(load_calibration(p)?.calibration),
         None => None,
@@ -430,7 +477,7 @@ pub fn angles(a: &AnglesArgs) -> Result<()> {
     let mut out = std::io::stdout().lock();
     let (mut e_inc, mut e_az, mut e_tf) = (Vec::new(), Vec::new(), Vec::new());
     let mut az_left_out = 0usize;
-    if !a.summary {
+    if !a.summary && !a.json {
         writeln!(
             out,
             "{:>5} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10}",
@@ -478,7 +525,14 @@ pub fn angles(a: &AnglesArgs) -> Result<()> {
         if let Some(d) = d_tf {
             e_tf.push(d);
         }
-        if !a.summary {
+        if a.json {
+            records.push(AngleRecord {
+                row: i + 1,
+                inc_deg: inc_d,
+                az_deg: az_d.map(model::wrap_360_deg),
+                tf_deg: tf_d,
+            });
+        } else if !a.summary {
             let f = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.5}"));
             writeln!(
                 out,
@@ -492,6 +546,10 @@ pub fn angles(a: &AnglesArgs) -> Result<()> {
                 f(d_tf)
             )?;
         }
+    }
+    if a.json {
+        writeln!(out, "{}", serde_json::to_string_pretty(&records)?)?;
+        return Ok(());
     }
     writeln!(
         out,

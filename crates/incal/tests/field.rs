@@ -132,6 +132,36 @@ fn calibrate_field_writes_its_file_and_reports_the_null_directions() {
             assert!((got - w).abs() < 1e-9, "{k}: {got} vs {w}");
         }
     }
+    // `angles --data SHOTS --params P --json` is the same command on a shots file
+    let same = ok(&["angles", "--data", &shots, "--params", &out, "--json"]);
+    assert_eq!(same, json);
+    // and a shots file without field parameters is a clear error
+    let e = fails(&["angles", "--data", &shots]);
+    assert!(
+        e.contains("is a shots file") && e.contains("calibrate-field"),
+        "{e}"
+    );
+}
+
+/// `angles --json` on a stand file: one record per row in input order, with the raw
+/// outputs' inclination, azimuth and toolface (degrees) when no parameters are given.
+#[test]
+fn angles_json_on_a_stand_file() {
+    let d = tempfile::tempdir().unwrap();
+    let stand = p(d.path(), "stand.csv");
+    ok(&["simulate", "--positions", "12", "--out", &stand]);
+    let recs: Vec<serde_json::Value> =
+        serde_json::from_str(&ok(&["angles", "--data", &stand, "--json"])).unwrap();
+    let rows = formats::stand::read(Path::new(&stand)).unwrap();
+    assert_eq!(recs.len(), rows.len());
+    for (i, (r, row)) in recs.iter().zip(&rows).enumerate() {
+        assert_eq!(r["row"], i + 1);
+        let inc = model::inclination(&row.g).to_degrees();
+        assert!((r["inc_deg"].as_f64().unwrap() - inc).abs() < 1e-12);
+        let az = model::wrap_360_deg(model::azimuth(&row.g, &row.m).to_degrees());
+        assert!((r["az_deg"].as_f64().unwrap() - az).abs() < 1e-12);
+        assert!(r["tf_deg"].as_f64().is_some());
+    }
 }
 
 #[test]
@@ -383,15 +413,17 @@ fn field_experiment_writes_tables_and_figures_independent_of_threads() {
     let md = std::fs::read_to_string(Path::new(&a).join("summary.md")).unwrap();
     for want in [
         "noise floor (true calibration)",
-        "stand, named axis",
-        "stand, true axis",
+        "stand (Method I joint), named axis",
+        "stand (Method I joint), true axis",
+        "stand (vector calibration), named axis",
+        "stand (vector calibration), true axis",
         "/ floor",
     ] {
         assert!(md.contains(want), "missing `{want}`");
     }
-    // 2 cells x 3 trials x (2 methods + floor + 2 stand rows) records.
+    // 2 cells x 3 trials x (2 methods + floor + 2 stand methods x 2 axes) records.
     let trials = std::fs::read_to_string(Path::new(&a).join("trials.csv")).unwrap();
-    assert_eq!(trials.lines().count(), 1 + 2 * 3 * 5);
+    assert_eq!(trials.lines().count(), 1 + 2 * 3 * 7);
 }
 
 #[test]
