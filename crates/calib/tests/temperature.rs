@@ -448,10 +448,18 @@ fn compensated_vector_calibration_undoes_the_largest_drift() {
     // noise-free readings, an exact model: LM's tolerances (1e-8 relative) leave the
     // slopes within ~1e-10 of the truth; 1e-9 is the tolerance
     for (got, want) in t.coefficients.acc.o1.iter().zip([3e-4, -3e-4, 1.5e-4]) {
-        assert!((got - want).abs() < 1e-9, "Og_o1 {:?}", t.coefficients.acc.o1);
+        assert!(
+            (got - want).abs() < 1e-9,
+            "Og_o1 {:?}",
+            t.coefficients.acc.o1
+        );
     }
     for (got, want) in t.coefficients.mag.o1.iter().zip([2e-5, -2e-5, 1e-5]) {
-        assert!((got - want).abs() < 1e-9, "Om_o1 {:?}", t.coefficients.mag.o1);
+        assert!(
+            (got - want).abs() < 1e-9,
+            "Om_o1 {:?}",
+            t.coefficients.mag.o1
+        );
     }
 }
 

@@ -22,11 +22,8 @@ fn a_cell_write_error_stops_the_sweep() {
     // write fails as a full disk or a permission error would (the tests run as root, so
     // permissions cannot be used).
     for n in 0..100 {
-        std::fs::create_dir_all(dir.join(format!(
-            ".cell-0000.csv.{}.{n}.tmp",
-            std::process::id()
-        )))
-        .unwrap();
+        std::fs::create_dir_all(dir.join(format!(".cell-0000.csv.{}.{n}.tmp", std::process::id())))
+            .unwrap();
     }
     let opts = RunOptions {
         state_dir: Some(dir.clone()),
