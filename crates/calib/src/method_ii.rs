@@ -195,6 +195,8 @@ struct Epigraph<'a> {
     p0: Vec<f64>,
     d: Vec<f64>,
     basis: Vec<f64>,
+    /// `basis` row j divided by `e0 d_j`: the map from `z` to the scaled errors' Jacobian.
+    jbasis: Vec<f64>,
     k: usize,
     e0: f64,
     p: Vec<f64>,
@@ -273,22 +275,23 @@ impl sqp::Problem for Epigraph<'_> {
             jin.fill(f64::NAN);
             return true;
         }
-        for i in 0..self.r.len() {
-            let jrow = &self.jac[i * n..(i + 1) * n];
-            let (lo, hi) = jin[2 * i * (k + 1)..(2 * i + 2) * (k + 1)].split_at_mut(k + 1);
-            lo[..k].fill(0.0);
-            for (j, &jv) in jrow.iter().enumerate() {
-                let c = jv / (self.e0 * self.d[j]);
-                if c != 0.0 {
-                    for (l, v) in self.basis[j * k..(j + 1) * k].iter().enumerate() {
-                        lo[l] -= c * v;
+        // d c_lo,i / dz = -(J_i / e0) D^-1 V: one row of J against the precomputed
+        // `jbasis = D^-1 V / e0`, then its negative for c_hi,i
+        for (i, jrow) in self.jac.chunks_exact(n).enumerate() {
+            let (lo_row, hi) = jin[2 * i * (k + 1)..(2 * i + 2) * (k + 1)].split_at_mut(k + 1);
+            let (lo, lo_t) = lo_row.split_at_mut(k);
+            lo.fill(0.0);
+            for (&jv, prow) in jrow.iter().zip(self.jbasis.chunks_exact(k)) {
+                if jv != 0.0 {
+                    for (o, v) in lo.iter_mut().zip(prow) {
+                        *o -= jv * v;
                     }
                 }
             }
-            for l in 0..k {
-                hi[l] = -lo[l];
+            for (h, l) in hi[..k].iter_mut().zip(lo.iter()) {
+                *h = -l;
             }
-            lo[k] = 1.0;
+            lo_t[0] = 1.0;
             hi[k] = 1.0;
         }
         true
@@ -351,11 +354,13 @@ fn run_scaled(residuals: &AngleResiduals<'_>, x0: &[f64], options: &sqp::Options
         .collect();
     let js: Vec<f64> = (0..m * n).map(|i| jac[i] / (e0 * d[i % n])).collect();
     let (basis, k) = identified_basis(&js, m, n)?;
+    let jbasis: Vec<f64> = (0..n * k).map(|i| basis[i] / (e0 * d[i / k])).collect();
     let mut prob = Epigraph {
         residuals: *residuals,
         p0: x0.to_vec(),
         d,
         basis,
+        jbasis,
         k,
         e0,
         p: vec![0.0; n],

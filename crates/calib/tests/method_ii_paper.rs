@@ -234,6 +234,9 @@ struct Outcome {
     /// The minimax value `max_i |e_i|` on the training set, radians.
     t: f64,
     iterations: usize,
+    nfev: usize,
+    /// Solve times of Method I and Method II, seconds.
+    times: (f64, f64),
 }
 
 fn run_trials() -> Vec<Outcome> {
@@ -259,6 +262,8 @@ fn run_trials() -> Vec<Outcome> {
                 status: s.status.clone(),
                 t: s.final_cost,
                 iterations: s.iterations,
+                nfev: s.nfev,
+                times: (f1.report.stages[0].time_s, s.time_s),
             }
         })
         .collect()
@@ -273,7 +278,15 @@ fn method_ii_pm_ends_at_a_kkt_point_in_every_paper_trial_no_higher_than_before()
         *counts.entry(o.termination.name().to_string()).or_default() += 1;
     }
     let iterations: usize = out.iter().map(|o| o.iterations).sum();
-    eprintln!("terminations {counts:?}, {iterations} SQP iterations over {TRIALS} trials");
+    let nfev: usize = out.iter().map(|o| o.nfev).sum();
+    let (t1, t2) = out
+        .iter()
+        .fold((0.0, 0.0), |(a, b), o| (a + o.times.0, b + o.times.1));
+    eprintln!(
+        "terminations {counts:?}, {iterations} SQP iterations and {nfev} evaluations over {TRIALS} trials; solve time {:.3} ms (Method I) + {:.3} ms (Method II) per trial",
+        1e3 * t1 / TRIALS as f64,
+        1e3 * t2 / TRIALS as f64
+    );
     let not_kkt: Vec<String> = out
         .iter()
         .enumerate()

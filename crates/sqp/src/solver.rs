@@ -1018,9 +1018,18 @@ impl Sqp {
                         self.qbin[i] =
                             dot(&self.qcin[i * n..(i + 1) * n], &self.soc_step) - self.cint[i];
                     }
-                    let soc = self.qp.solve_with_hint(
-                        &self.b, &self.g, &self.jeq, &self.qbeq, &self.qcin, &self.qbin, &self.hint,
-                    );
+                    // Same matrix, gradient and normals as the QP just solved: carry its
+                    // factorisation and active set over (O(n^2)), else solve afresh.
+                    let soc = match self
+                        .qp
+                        .resolve_with_rhs(&self.g, &self.jeq, &self.qbeq, &self.qcin, &self.qbin)
+                    {
+                        Ok(true) => Ok(()),
+                        _ => self.qp.solve_with_hint(
+                            &self.b, &self.g, &self.jeq, &self.qbeq, &self.qcin, &self.qbin,
+                            &self.hint,
+                        ),
+                    };
                     if soc.is_err() || self.nfev >= self.o.max_nfev {
                         break;
                     }

@@ -382,3 +382,55 @@ fn warm_start_gives_the_cold_solution() {
     );
     assert!(hinted > 150, "{hinted}");
 }
+
+/// Re-solving with new right-hand sides from the last solve's factorisation and active set
+/// (`resolve_with_rhs`, what a second-order correction does) gives the fresh solution:
+/// small changes (the SOC case: the active set carries over) and large ones (it may not;
+/// then `false` and a fresh solve).
+#[test]
+fn resolve_with_new_rhs_gives_the_fresh_solution() {
+    let mut rng = ChaCha8Rng::seed_from_u64(777);
+    let mut fresh = QpSolver::new(1);
+    let mut reused = QpSolver::new(1);
+    let (mut carried, mut tried) = (0, 0);
+    for case in 0..300 {
+        let (g, a, ceq, beq, cin, bin) = random_qp(&mut rng);
+        reused.solve(&g, &a, &ceq, &beq, &cin, &bin).unwrap();
+        let scale = if case % 2 == 0 { 1e-3 } else { 0.3 };
+        let beq2: Vec<f64> = beq
+            .iter()
+            .map(|b| b + scale * rng.random_range(-1.0..1.0))
+            .collect();
+        let bin2: Vec<f64> = bin
+            .iter()
+            .map(|b| b + scale * rng.random_range(-1.0..1.0))
+            .collect();
+        // changed equalities may make the QP infeasible: only compare solvable cases
+        if fresh.solve(&g, &a, &ceq, &beq2, &cin, &bin2).is_err() {
+            continue;
+        }
+        let f = fresh.solution();
+        tried += 1;
+        match reused.resolve_with_rhs(&a, &ceq, &beq2, &cin, &bin2) {
+            Ok(true) => {
+                carried += 1;
+                let r = reused.solution();
+                // the same minimiser of a strictly convex QP along another path: rounding
+                assert!(
+                    close(&r.x, &f.x, 1e-9),
+                    "case {case}: {:?} vs {:?}",
+                    r.x,
+                    f.x
+                );
+                assert!(
+                    kkt(&g, &a, &ceq, &beq2, &cin, &bin2, &r) < 1e-9,
+                    "case {case}"
+                );
+            }
+            Ok(false) => {}
+            Err(e) => panic!("case {case}: {e}"),
+        }
+    }
+    // Small changes almost always keep the active set's multipliers non-negative.
+    assert!(tried > 200 && carried > tried / 2, "{carried} of {tried}");
+}

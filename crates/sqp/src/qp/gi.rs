@@ -86,6 +86,9 @@ pub struct QpSolver {
     max_iterations: Option<usize>,
     warm: bool,
     hint_work: Vec<usize>,
+    /// The factorisation, active set and multipliers are those of a successful solve
+    /// (what [`QpSolver::resolve_with_rhs`] starts from).
+    state_valid: bool,
 }
 
 fn check_len(what: &'static str, got: usize, expected: usize) -> Result<()> {
@@ -148,6 +151,7 @@ impl QpSolver {
             max_iterations: None,
             warm: false,
             hint_work: Vec::new(),
+            state_valid: false,
         };
         s.resize(n);
         s
@@ -267,9 +271,108 @@ impl QpSolver {
         check_finite("beq", beq)?;
         check_finite("Cin", cin)?;
         check_finite("bin", bin)?;
+        self.state_valid = false;
         self.resize(n);
         self.factor(g)?;
         self.run(a, ceq, beq, cin, bin, hint)
+    }
+
+    /// Re-solve the QP of the last successful solve with new right-hand sides `beq`, `bin`
+    /// (`g`, `a`, `Ceq` and `Cin` must be those of that solve): the minimiser on the same
+    /// active set moves by `J1 R^-T delta` and its multipliers by `R^-1 R^-T delta`, where
+    /// `delta` is the change of the active right-hand sides; if the multipliers stay
+    /// non-negative, that is a dual-feasible start and the dual iteration continues from it
+    /// (usually with nothing to add). `O(n^2)` instead of re-adding every active row, which
+    /// is what a second-order correction of an SQP needs. Returns `false`, with the state
+    /// unusable until the next [`QpSolver::solve`], when the active set does not carry
+    /// over (a multiplier would turn negative, or there is no valid last solve); the caller
+    /// then solves afresh.
+    ///
+    /// # Errors
+    /// Wrong lengths, non-finite right-hand sides, or the errors of the dual iteration.
+    #[allow(clippy::needless_range_loop)] // the active set, its multipliers and R by position
+    pub fn resolve_with_rhs(
+        &mut self,
+        a: &[f64],
+        ceq: &[f64],
+        beq: &[f64],
+        cin: &[f64],
+        bin: &[f64],
+    ) -> Result<bool> {
+        let n = self.n;
+        let (meq, min) = (beq.len(), bin.len());
+        if !self.state_valid || meq != self.eq_sign.len() || min != self.is_active.len() {
+            return Ok(false);
+        }
+        check_len("a", a.len(), n)?;
+        check_len("Ceq", ceq.len(), meq * n)?;
+        check_len("Cin", cin.len(), min * n)?;
+        check_finite("beq", beq)?;
+        check_finite("bin", bin)?;
+        self.state_valid = false;
+        self.warm = true;
+        self.iterations = 0;
+        let cap = self.max_iterations.unwrap_or(10 * (n + meq + min) + 100);
+        let q = self.working.len();
+        // w = R^-T delta by forward substitution (R column-major upper: R[k][i] at
+        // r[i n + k]), with delta_i = b_i - n_i'x the residual of active row i at the
+        // current x under the new right-hand side (an equality's normal and rhs carry the
+        // sign it was added with).
+        for i in 0..q {
+            let id = self.working[i];
+            let mut v = if id < meq {
+                let sign = self.eq_sign[id];
+                sign * (beq[id] - dot(&ceq[id * n..(id + 1) * n], &self.x))
+            } else {
+                let row = id - meq;
+                bin[row] - dot(&cin[row * n..(row + 1) * n], &self.x)
+            };
+            for k in 0..i {
+                v -= self.r[i * n + k] * self.rv[k];
+            }
+            self.rv[i] = v / self.r[i * n + i];
+        }
+        // dx = J1 w
+        self.z.fill(0.0);
+        for i in 0..q {
+            axpy(self.rv[i], &self.j[i * n..(i + 1) * n], &mut self.z);
+        }
+        // du = R^-1 w (back substitution, in place)
+        for i in (0..q).rev() {
+            let mut v = self.rv[i];
+            for k in i + 1..q {
+                v -= self.r[k * n + i] * self.rv[k];
+            }
+            self.rv[i] = v / self.r[i * n + i];
+        }
+        let umax = self
+            .u
+            .iter()
+            .zip(&self.rv)
+            .fold(0.0f64, |m, (u, du)| m.max((u + du).abs()));
+        let floor = -DUAL_DIR_TOL * (1.0 + umax);
+        let working = &self.working;
+        if (0..q).any(|i| working[i] >= meq && self.u[i] + self.rv[i] < floor) {
+            return Ok(false);
+        }
+        for i in 0..q {
+            let u = self.u[i] + self.rv[i];
+            self.u[i] = if working[i] >= meq { u.max(0.0) } else { u };
+        }
+        for (x, dx) in self.x.iter_mut().zip(&self.z) {
+            *x += dx;
+        }
+        self.bscale.clear();
+        self.bscale.extend(
+            self.norms
+                .iter()
+                .zip(bin)
+                .map(|(nr, b)| if *nr > 0.0 { b.abs() / nr } else { 0.0 }),
+        );
+        self.add_until_feasible(cin, bin, meq, cap)?;
+        self.finish(a, meq, min);
+        self.state_valid = true;
+        Ok(true)
     }
 
     /// Whether the last solve used its hint (`false` after a cold start or fallback).
@@ -341,6 +444,7 @@ impl QpSolver {
         let min = bin.len();
         let cap = self.max_iterations.unwrap_or(10 * (n + meq + min) + 100);
         self.iterations = 0;
+        self.state_valid = false;
         self.working.clear();
         self.u.clear();
         self.eq_sign.clear();
@@ -419,7 +523,24 @@ impl QpSolver {
             }
         }
 
-        // Inequalities: add the most violated until none is.
+        self.add_until_feasible(cin, bin, meq, cap)?;
+        self.finish(a, meq, min);
+        self.state_valid = true;
+        Ok(())
+    }
+
+    /// The dual iteration from a dual-feasible state: add the most violated inequality
+    /// until none is.
+    #[allow(clippy::needless_range_loop)] // several parallel arrays indexed by row
+    fn add_until_feasible(
+        &mut self,
+        cin: &[f64],
+        bin: &[f64],
+        meq: usize,
+        cap: usize,
+    ) -> Result<()> {
+        let n = self.n;
+        let min = bin.len();
         loop {
             let xnorm = self.x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             // slack = Cin x - bin, column by column (vectorises over the rows).
@@ -461,6 +582,11 @@ impl QpSolver {
             self.add_violated(meq + p, bin[p], nrm, Mode::Inequality, cap)?;
         }
 
+        Ok(())
+    }
+
+    /// Multipliers, active rows and objective of the current state.
+    fn finish(&mut self, a: &[f64], meq: usize, min: usize) {
         // Multipliers and objective.
         self.lambda_eq.clear();
         self.lambda_eq.resize(meq, 0.0);
@@ -476,7 +602,6 @@ impl QpSolver {
             }
         }
         self.obj = self.objective_at(a);
-        Ok(())
     }
 
     /// Unconstrained minimiser, then all equalities (always active, never dropped).
