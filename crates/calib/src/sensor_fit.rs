@@ -304,12 +304,6 @@ pub fn run_from(
         }
     }
 
-    let calibration = Calibration::Sensor(SensorCalibration {
-        parameterisation: param,
-        acc: probe.acc,
-        mag: settings.objective.has_mag().then_some(probe.mag),
-        temperature,
-    });
     // The residuals of the whole fit at the solution, for the names, parameters and the
     // identifiability analysis (two-stage: tilt and azimuth rows together).
     let whole = match settings.objective {
@@ -319,13 +313,45 @@ pub fn run_from(
             AngleResiduals::joint(param, data.tilt, data.azimuth)
         }
     };
-    let whole = AngleResiduals {
+    let mut whole = AngleResiduals {
         fixed: probe,
         physics,
         physics_on: settings.physics_on,
         temperature,
         ..whole
     };
+    let mut scale_note = None;
+    if let Some((sg, sm)) = scale_gauges(settings, data, &probe, temperature)? {
+        let mut scaled = probe;
+        scaled.acc.k *= sg;
+        if let Some(sm) = sm {
+            scaled.mag.k *= sm;
+        }
+        whole.fixed = scaled;
+        // the parameter vector of the scaled solution (an `axes` fit whose sensitive axis
+        // passed 90 degrees cannot be re-packed: it keeps its unscaled gains)
+        if let Ok(p) = whole.pack(&scaled) {
+            probe = scaled;
+            solution = p;
+            scale_note = Some(format!(
+                "the scales the angles do not determine are set by convention: Kg x {sg:.6}{} so that the training readings have mean |G| = 1{} (docs/MODEL.md section 2; the angles do not change)",
+                sm.map_or(String::new(), |s| format!(", Km x {s:.6}")),
+                if sm.is_some() {
+                    " and mean |M| = B"
+                } else {
+                    ""
+                }
+            ));
+        } else {
+            whole.fixed = probe;
+        }
+    }
+    let calibration = Calibration::Sensor(SensorCalibration {
+        parameterisation: param,
+        acc: probe.acc,
+        mag: settings.objective.has_mag().then_some(probe.mag),
+        temperature,
+    });
     let p = solution;
     let parameters: Vec<(String, f64)> = whole.names().into_iter().zip(p.iter().copied()).collect();
     let mut warnings = Vec::new();
@@ -348,6 +374,7 @@ pub fn run_from(
         None
     };
     warnings.extend(noise_notes);
+    warnings.extend(scale_note);
     for s in &stages {
         if !s.success {
             warnings.push(format!("{} did not converge: {}", s.stage, s.status));
@@ -379,4 +406,59 @@ pub fn run_from(
 /// The mean of a gain matrix's diagonal (the sensor's scale).
 fn mean_gain(k: &nalgebra::Matrix3<f64>) -> f64 {
     k.trace().abs() / 3.0
+}
+
+/// The factors that set the scales an angle fit leaves free (docs/MODEL.md section 2) to the
+/// physical convention: Kg times the training readings' mean corrected |G| (so it becomes
+/// 1), and, for a fit with a magnetometer, Km times mean |M| / B. `None` when magnitude
+/// rows already determine the scales. The accelerometer's positions are those the
+/// objective fits; the magnetometer's the azimuth set.
+fn scale_gauges(
+    settings: &SensorFitSettings,
+    data: &FitData<'_>,
+    probe: &ProbeErrors,
+    temperature: Option<TemperatureModel>,
+) -> Result<Option<(f64, Option<f64>)>> {
+    if settings.physics.is_some_and(|ph| ph.w_magnitude != 0.0) {
+        return Ok(None);
+    }
+    let cal = SensorCalibration {
+        parameterisation: settings.param,
+        acc: probe.acc,
+        mag: Some(probe.mag),
+        temperature,
+    };
+    let acc_sets: &[&[model::Observation]] = match settings.objective {
+        Objective::Tilt => &[data.tilt],
+        Objective::Azimuth => &[data.azimuth],
+        Objective::Joint | Objective::TwoStage => &[data.tilt, data.azimuth],
+    };
+    let mean_norm = |sets: &[&[model::Observation]], mag: bool| -> Result<Option<f64>> {
+        let (mut sum, mut n) = (0.0, 0usize);
+        for set in sets {
+            for (i, o) in set.iter().enumerate() {
+                let (acc, m) = cal.sensors_at(o.temp_c, || format!("position {i}"))?;
+                let v = if mag {
+                    match m {
+                        Some(m) => m.correct(&o.m, "Km")?,
+                        None => continue,
+                    }
+                } else {
+                    acc.correct(&o.g, "Kg")?
+                };
+                sum += v.norm();
+                n += 1;
+            }
+        }
+        Ok((n > 0 && sum.is_finite() && sum > 0.0).then(|| sum / n as f64))
+    };
+    let Some(sg) = mean_norm(acc_sets, false)? else {
+        return Ok(None);
+    };
+    let sm = if settings.objective.has_mag() && !data.azimuth.is_empty() {
+        mean_norm(&[data.azimuth], true)?.map(|m| m / settings.field.b)
+    } else {
+        None
+    };
+    Ok(Some((sg, sm)))
 }

@@ -306,3 +306,50 @@ fn magnitude_and_dip_constraints_identify_everything() {
         .unwrap();
     assert!(f2.report.success(), "{}", f2.report.status_line());
 }
+
+/// The scales the angles leave free are reported by the stated convention (mean |G| = 1,
+/// mean |M| = B over the training readings), so the parameter file's K is the physical
+/// gain whatever the start: from a start at half the true scale (Kg = 4.9 I, Km = 0.3 I),
+/// the tilt and joint fits report Kg (and Km) within 0.2 % of the paper's true gains. (The
+/// azimuth-only fit is left out: its Kg also drifts along the valley the azimuth cannot see,
+/// `azimuth_only_drifts_in_tilt_and_the_report_names_the_valley`.) (The mean of 100-200 readings' |G| carries the noise 0.008 / 9.8 / sqrt(100) ~
+/// 1e-4 and the misfit of the offsets; 0.2 % is ten times that.) The angles are those of
+/// the fit from the usual start.
+#[test]
+fn reported_gains_are_the_physical_ones() {
+    let s = sets(7);
+    let truth = Scenario::paper().trial(7).unwrap().truth;
+    for objective in [Objective::Tilt, Objective::Joint] {
+        let mut m = MethodI::new(objective, Parameterisation::Symmetric);
+        m.settings.initial = calib::InitialGuess { kg: 4.9, km: 0.3 };
+        let fit = m.fit(&data(&s)).unwrap();
+        let Calibration::Sensor(c) = &fit.calibration else {
+            panic!("a sensor calibration")
+        };
+        let rel = |a: &nalgebra::Matrix3<f64>, b: &nalgebra::Matrix3<f64>| {
+            (a.trace() / b.trace() - 1.0).abs()
+        };
+        assert!(
+            rel(&c.acc.k, &truth.acc.k) < 2e-3,
+            "{objective}: Kg {} vs {}",
+            c.acc.k,
+            truth.acc.k
+        );
+        if objective != Objective::Tilt {
+            let km = c.mag.unwrap().k;
+            assert!(
+                rel(&km, &truth.mag.k) < 2e-3,
+                "{objective}: Km {km} vs {}",
+                truth.mag.k
+            );
+        }
+        assert!(
+            fit.report
+                .warnings
+                .iter()
+                .any(|w| w.contains("mean |G| = 1")),
+            "{:?}",
+            fit.report.warnings
+        );
+    }
+}
