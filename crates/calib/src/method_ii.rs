@@ -317,8 +317,8 @@ fn identified_basis(js: &[f64], m: usize, n: usize) -> Result<(Vec<f64>, usize)>
     // unit step moves the scaled errors by about sqrt(s_l / sqrt(m)) (RMS), not s_l: the
     // weakest identified direction (about 1/1800 of the strongest on P_m, the matched axial
     // offset) is stretched by ~40 against the strongest, not ~1800. Measured on the 200
-    // paper trials of P_m: full whitening (exponent 1) lets the identity-started BFGS
-    // take long steps along that curved valley and ends 5 trials in other local minima,
+    // paper trials of P_m (3 corrections, no restart): full whitening (exponent 1) lets
+    // the identity-started BFGS take long steps along that curved valley and ends 5 trials in other local minima,
     // 0.003-0.24 % higher; none (exponent 0) needs about 30 % more iterations.
     let rms = (m as f64).sqrt();
     for (l, s) in sv.iter().take(k).enumerate() {

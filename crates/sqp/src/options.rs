@@ -46,13 +46,13 @@ pub struct Options {
     /// Most second-order corrections per line search: the first from the full step, each
     /// further one from the previous corrected step while the merit keeps falling (a
     /// corrected step along a curved valley of the constraints has curvature of its own
-    /// to correct). `0` is the same as `second_order_correction = false`. Default `3`.
+    /// to correct). `0` is the same as `second_order_correction = false`. Default `5`.
     #[serde(default = "default_corrections")]
     pub max_second_order_corrections: usize,
 }
 
 fn default_corrections() -> usize {
-    3
+    5
 }
 
 impl Default for Options {
