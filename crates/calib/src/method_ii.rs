@@ -318,8 +318,9 @@ fn identified_basis(js: &[f64], m: usize, n: usize) -> Result<(Vec<f64>, usize)>
     // weakest identified direction (about 1/1800 of the strongest on P_m, the matched axial
     // offset) is stretched by ~40 against the strongest, not ~1800. Measured on the 200
     // paper trials of P_m (3 corrections, no restart): full whitening (exponent 1) lets
-    // the identity-started BFGS take long steps along that curved valley and ends 5 trials in other local minima,
-    // 0.003-0.24 % higher; none (exponent 0) needs about 30 % more iterations.
+    // the identity-started BFGS take long steps along that curved valley and ends 5
+    // trials in other local minima, 0.003-0.24 % higher; none (exponent 0) needs about
+    // 30 % more iterations.
     let rms = (m as f64).sqrt();
     for (l, s) in sv.iter().take(k).enumerate() {
         let w = (s / rms).sqrt();
