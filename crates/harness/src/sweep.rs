@@ -215,35 +215,44 @@ fn summarise(plan: &Plan, records: &[TrialRecord]) -> Vec<SummaryRow> {
                 .map(|(t, n)| format!("{t}: {n}"))
                 .collect::<Vec<_>>()
                 .join("; ");
+            // the four test sets and, within each, the three statistics run in parallel as
+            // well (a sweep of one cell and one method would otherwise be serial here)
+            let per_set: Vec<Option<SetSummary>> = (0..4)
+                .into_par_iter()
+                .map(|s| {
+                    let ok: Vec<[f64; 6]> = mine
+                        .iter()
+                        .filter(|r| r.is_ok())
+                        .filter_map(|r| r.stats(SETS[s]))
+                        .collect();
+                    if ok.is_empty() {
+                        return None;
+                    }
+                    let means: Vec<f64> = ok.iter().map(|a| a[0]).collect();
+                    let maxes: Vec<f64> = ok.iter().map(|a| a[3]).collect();
+                    let seed = simulator::derive_seed(
+                        plan.seed,
+                        &[c as u64, m as u64, s as u64, 0xb007],
+                    );
+                    let b = |st| stats::bootstrap(&means, st, seed);
+                    let (mean, (median, p95)) = rayon::join(
+                        || b(Statistic::Mean),
+                        || rayon::join(|| b(Statistic::Median), || b(Statistic::P95)),
+                    );
+                    let sorted = stats::sorted(&means);
+                    Some(SetSummary {
+                        mean: mean?,
+                        median: median?,
+                        p95: p95?,
+                        q025: calib::stats::quantile_sorted(&sorted, 0.025),
+                        q975: calib::stats::quantile_sorted(&sorted, 0.975),
+                        max_mean: stats::mean(&maxes),
+                    })
+                })
+                .collect();
             let mut sets = [None; 4];
-            for (s, slot) in sets.iter_mut().enumerate() {
-                let ok: Vec<[f64; 6]> = mine
-                    .iter()
-                    .filter(|r| r.is_ok())
-                    .filter_map(|r| r.stats(SETS[s]))
-                    .collect();
-                if ok.is_empty() {
-                    continue;
-                }
-                let means: Vec<f64> = ok.iter().map(|a| a[0]).collect();
-                let maxes: Vec<f64> = ok.iter().map(|a| a[3]).collect();
-                let seed =
-                    simulator::derive_seed(plan.seed, &[c as u64, m as u64, s as u64, 0xb007]);
-                let b = |st| stats::bootstrap(&means, st, seed);
-                let (Some(mean), Some(median), Some(p95)) =
-                    (b(Statistic::Mean), b(Statistic::Median), b(Statistic::P95))
-                else {
-                    continue;
-                };
-                let sorted = stats::sorted(&means);
-                *slot = Some(SetSummary {
-                    mean,
-                    median,
-                    p95,
-                    q025: calib::stats::quantile_sorted(&sorted, 0.025),
-                    q975: calib::stats::quantile_sorted(&sorted, 0.975),
-                    max_mean: stats::mean(&maxes),
-                });
+            for (slot, v) in sets.iter_mut().zip(per_set) {
+                *slot = v;
             }
             SummaryRow {
                 cell: c,
