@@ -58,20 +58,30 @@ pub enum Statistic {
 }
 
 impl Statistic {
-    /// The statistic of a sample (sorted in place).
+    /// The statistic of a sample (reordered in place).
     pub fn of(self, v: &mut [f64]) -> f64 {
         match self {
             Statistic::Mean => mean(v),
-            Statistic::Median => {
-                v.sort_by(f64::total_cmp);
-                quantile_sorted(v, 0.5)
-            }
-            Statistic::P95 => {
-                v.sort_by(f64::total_cmp);
-                quantile_sorted(v, 0.95)
-            }
+            Statistic::Median => quantile_select(v, 0.5),
+            Statistic::P95 => quantile_select(v, 0.95),
         }
     }
+}
+
+/// The R-7 quantile of `v` (the value [`quantile_sorted`] gives on the sorted sample) by
+/// selection, O(n) instead of a sort's O(n log n): the bootstrap's median and 95th
+/// percentile are most of a large sweep's summary time. `v` is reordered.
+pub fn quantile_select(v: &mut [f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let h = q * (v.len() - 1) as f64;
+    let lo = h.floor() as usize;
+    let (_, at, rest) = v.select_nth_unstable_by(lo, f64::total_cmp);
+    let a = *at;
+    // the next order statistic is the least of the elements after position lo
+    let b = rest.iter().copied().min_by(f64::total_cmp).unwrap_or(a);
+    a + (h - lo as f64) * (b - a)
 }
 
 /// Bootstrap resamples used by [`bootstrap`]: 2000 puts the Monte-Carlo error of a
@@ -159,6 +169,27 @@ mod tests {
         assert_eq!(a.value, 50.5);
         assert!((a.lo - 3.475).abs() < 1e-12 && (a.hi - 97.525).abs() < 1e-12);
         assert!(across(&[]).is_none());
+    }
+
+    /// Selection gives exactly the sorted quantile (same value, bit for bit), for every
+    /// length 1-40 and the quantiles the summaries use, on samples with ties.
+    #[test]
+    fn quantile_select_is_the_sorted_quantile() {
+        let mut state = 5u64;
+        for n in 1..=40usize {
+            let v: Vec<f64> = (0..n)
+                .map(|_| (splitmix64(&mut state) % 17) as f64 * 0.25)
+                .collect();
+            let sorted = super::sorted(&v);
+            for q in [0.0, 0.025, 0.5, 0.95, 0.975, 1.0] {
+                let mut w = v.clone();
+                assert_eq!(
+                    quantile_select(&mut w, q).to_bits(),
+                    quantile_sorted(&sorted, q).to_bits(),
+                    "n {n} q {q}"
+                );
+            }
+        }
     }
 
     #[test]
