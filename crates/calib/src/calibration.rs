@@ -93,6 +93,36 @@ impl Calibration {
         temp_c: Option<f64>,
         position: impl FnOnce() -> String,
     ) -> Result<Angles> {
+        self.angles_with(None, g_raw, m_raw, temp_c, position)
+    }
+
+    /// The correctors of a sensor calibration without temperature terms (the same for
+    /// every reading, so a set of readings inverts K once, not per reading).
+    fn fixed_correctors(&self) -> Result<Option<(model::Corrector, Option<model::Corrector>)>> {
+        match self {
+            Calibration::Sensor(s) if s.temperature.is_none() => Ok(Some((
+                s.acc.corrector("Kg")?,
+                s.mag.map(|m| m.corrector("Km")).transpose()?,
+            ))),
+            _ => Ok(None),
+        }
+    }
+
+    fn angles_with(
+        &self,
+        fixed: Option<&(model::Corrector, Option<model::Corrector>)>,
+        g_raw: &Vector3<f64>,
+        m_raw: &Vector3<f64>,
+        temp_c: Option<f64>,
+        position: impl FnOnce() -> String,
+    ) -> Result<Angles> {
+        if let Some((ca, cm)) = fixed {
+            let g = ca.correct(g_raw);
+            return Ok(Angles {
+                inc: model::inclination(&g),
+                az: cm.as_ref().map(|cm| model::azimuth(&g, &cm.correct(m_raw))),
+            });
+        }
         match self {
             Calibration::Sensor(s) => {
                 let (acc, mag) = s.sensors_at(temp_c, position)?;
@@ -126,16 +156,20 @@ impl Calibration {
 
     /// Errors on a tilt set and an azimuth set (typically the test sets).
     pub fn evaluate(&self, tilt: &[Observation], azimuth: &[Observation]) -> Result<Evaluation> {
+        let fixed = self.fixed_correctors()?;
         let mut inc_err = Vec::with_capacity(tilt.len());
         for (i, o) in tilt.iter().enumerate() {
-            let a = self.angles_named(&o.g, &o.m, o.temp_c, || format!("tilt position {i}"))?;
+            let a = self.angles_with(fixed.as_ref(), &o.g, &o.m, o.temp_c, || {
+                format!("tilt position {i}")
+            })?;
             inc_err.push((a.inc - o.inc).to_degrees());
         }
         let (mut az_err, mut az_unwrapped) = (Vec::new(), Vec::new());
         if self.has_azimuth() {
             for (i, o) in azimuth.iter().enumerate() {
-                let a =
-                    self.angles_named(&o.g, &o.m, o.temp_c, || format!("azimuth position {i}"))?;
+                let a = self.angles_with(fixed.as_ref(), &o.g, &o.m, o.temp_c, || {
+                    format!("azimuth position {i}")
+                })?;
                 if let Some(az) = a.az {
                     az_err.push(wrap_pi(az - o.az).to_degrees());
                     az_unwrapped.push((az - o.az).to_degrees());

@@ -433,18 +433,27 @@ fn scale_gauges(
         Objective::Azimuth => &[data.azimuth],
         Objective::Joint | Objective::TwoStage => &[data.tilt, data.azimuth],
     };
+    // without temperature terms the sensors are the same at every reading: invert K once
+    let fixed = if temperature.is_none() {
+        Some((probe.acc.corrector("Kg")?, probe.mag.corrector("Km")?))
+    } else {
+        None
+    };
     let mean_norm = |sets: &[&[model::Observation]], mag: bool| -> Result<Option<f64>> {
         let (mut sum, mut n) = (0.0, 0usize);
         for set in sets {
             for (i, o) in set.iter().enumerate() {
-                let (acc, m) = cal.sensors_at(o.temp_c, || format!("position {i}"))?;
-                let v = if mag {
-                    match m {
-                        Some(m) => m.correct(&o.m, "Km")?,
-                        None => continue,
+                let v = match (&fixed, mag) {
+                    (Some((_, cm)), true) => cm.correct(&o.m),
+                    (Some((ca, _)), false) => ca.correct(&o.g),
+                    (None, _) => {
+                        let (acc, m) = cal.sensors_at(o.temp_c, || format!("position {i}"))?;
+                        match (mag, m) {
+                            (true, Some(m)) => m.correct(&o.m, "Km")?,
+                            (true, None) => continue,
+                            (false, _) => acc.correct(&o.g, "Kg")?,
+                        }
                     }
-                } else {
-                    acc.correct(&o.g, "Kg")?
                 };
                 sum += v.norm();
                 n += 1;
