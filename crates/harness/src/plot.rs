@@ -23,7 +23,7 @@ fn drawn(path: &Path, r: Drawn) -> Result<()> {
 
 /// Sweep figure size, pixels: room for the data and a legend beside it.
 pub const BAND_SIZE: (u32, u32) = (900, 560);
-/// Width of the legend column of a sweep figure, pixels.
+/// Least width of the legend column of a sweep figure, pixels.
 const LEGEND_W: u32 = 250;
 
 /// Figure size, pixels.
@@ -36,20 +36,32 @@ const DESC: u32 = 19;
 const TICKS: u32 = 18;
 
 /// Okabe-Ito colours (distinguishable with the common colour-vision deficiencies).
-const PALETTE: [RGBColor; 8] = [
+const PALETTE: [RGBColor; 10] = [
     RGBColor(0, 114, 178),
     RGBColor(213, 94, 0),
     RGBColor(0, 158, 115),
     RGBColor(204, 121, 167),
     RGBColor(230, 159, 0),
     RGBColor(86, 180, 233),
-    RGBColor(0, 0, 0),
-    RGBColor(128, 128, 128),
+    RGBColor(136, 34, 85),
+    RGBColor(153, 153, 51),
+    RGBColor(117, 112, 179),
+    RGBColor(140, 81, 10),
 ];
 
-/// Colour `i` of the palette (cycled).
+/// The style of a bound line (black), never a method's.
+pub const BOUND_STYLE: usize = 1000;
+/// The style of a second bound line (grey), never a method's.
+pub const BOUND2_STYLE: usize = 1001;
+
+/// Colour `i` of the palette (cycled over ten colours for methods; black and grey are kept
+/// for the bound lines, [`BOUND_STYLE`] and [`BOUND2_STYLE`]).
 pub fn colour(i: usize) -> RGBColor {
-    PALETTE[i % PALETTE.len()]
+    match i {
+        BOUND_STYLE => RGBColor(0, 0, 0),
+        BOUND2_STYLE => RGBColor(128, 128, 128),
+        _ => PALETTE[i % PALETTE.len()],
+    }
 }
 
 /// One series of per-sample errors.
@@ -336,7 +348,16 @@ pub fn bands(path: &Path, fig: &BandFigure) -> Result<()> {
 fn draw_bands(path: &Path, fig: &BandFigure) -> Drawn {
     let full = SVGBackend::new(path, BAND_SIZE).into_drawing_area();
     full.fill(&WHITE)?;
-    let (root, legend) = full.split_horizontally(BAND_SIZE.0 - LEGEND_W);
+    // the legend column fits the longest label (about 8 px per character at the tick
+    // font), at least LEGEND_W, at most half the figure
+    let longest = fig
+        .series
+        .iter()
+        .map(|s| s.label.chars().count())
+        .max()
+        .unwrap_or(0);
+    let legend_w = ((longest as f64 * 8.2) as u32 + 56).clamp(LEGEND_W, BAND_SIZE.0 / 2);
+    let (root, legend) = full.split_horizontally(BAND_SIZE.0 - legend_w);
     let (xl, yl) = (fig.x_log, fig.y_log);
     let pts = || fig.series.iter().flat_map(|s| s.points.iter());
     let (x0, x1) = match &fig.categories {

@@ -230,10 +230,8 @@ fn summarise(plan: &Plan, records: &[TrialRecord]) -> Vec<SummaryRow> {
                     }
                     let means: Vec<f64> = ok.iter().map(|a| a[0]).collect();
                     let maxes: Vec<f64> = ok.iter().map(|a| a[3]).collect();
-                    let seed = simulator::derive_seed(
-                        plan.seed,
-                        &[c as u64, m as u64, s as u64, 0xb007],
-                    );
+                    let seed =
+                        simulator::derive_seed(plan.seed, &[c as u64, m as u64, s as u64, 0xb007]);
                     let b = |st| stats::bootstrap(&means, st, seed);
                     let (mean, (median, p95)) = rayon::join(
                         || b(Statistic::Mean),
@@ -549,9 +547,9 @@ fn figures(
                     .methods
                     .iter()
                     .any(|m| crlb::DataSet::of(&m.spec) == crlb::DataSet::BothToolfaceFree);
-                let mut shown = vec![(crlb::DataSet::Both, 2usize, 6usize)];
+                let mut shown = vec![(crlb::DataSet::Both, 2usize, plot::BOUND_STYLE)];
                 if free {
-                    shown.push((crlb::DataSet::BothToolfaceFree, 3, 7));
+                    shown.push((crlb::DataSet::BothToolfaceFree, 3, plot::BOUND2_STYLE));
                 }
                 for (data, k, style) in shown {
                     let mut bpts: Vec<BandPoint> = gcells
@@ -570,7 +568,11 @@ fn figures(
                     if !series.is_empty() && !bpts.is_empty() {
                         bpts.sort_by(|p, q| p.x.total_cmp(&q.x));
                         series.push(BandSeries {
-                            label: data.label().into(),
+                            // the legend is narrower than a table row
+                            label: match data {
+                                crlb::DataSet::BothToolfaceFree => "CRLB (toolface free)".into(),
+                                _ => data.label().into(),
+                            },
                             points: bpts,
                             dashed: true,
                             style,
