@@ -33,6 +33,26 @@ pub struct SolverReport {
     pub time_s: f64,
 }
 
+impl SolverReport {
+    /// The account of one trr solve that took `time_s` seconds.
+    pub fn from_trr(stage: &str, rep: &trr::Report, time_s: f64) -> Self {
+        Self {
+            stage: stage.into(),
+            solver: "trr".into(),
+            iterations: rep.iterations,
+            nfev: rep.nfev + rep.nfev_jac,
+            njev: rep.njev,
+            initial_cost: rep.initial_cost,
+            final_cost: rep.cost,
+            optimality: rep.optimality,
+            status: rep.status.to_string(),
+            termination: (&rep.status).into(),
+            success: rep.status.is_success(),
+            time_s,
+        }
+    }
+}
+
 /// Why a solver stage ended, as data: the termination reasons of `trr` and `sqp`, and the
 /// outcomes of the direct (closed-form) fits. Counted per reason in the summaries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]

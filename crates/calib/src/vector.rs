@@ -90,20 +90,7 @@ fn fit_thermal(
     let options = trr::Options::default().method(trr::Method::Auto);
     let rep = trr::least_squares(&mut problem, &x0, None, &options)?;
     let (base, temp) = problem.unpack(&rep.x);
-    let report = SolverReport {
-        stage: stage.into(),
-        solver: "trr".into(),
-        iterations: rep.iterations,
-        nfev: rep.nfev + rep.nfev_jac,
-        njev: rep.njev,
-        initial_cost: rep.initial_cost,
-        final_cost: rep.cost,
-        optimality: rep.optimality,
-        status: rep.status.to_string(),
-        termination: (&rep.status).into(),
-        success: rep.status.is_success(),
-        time_s: t0.elapsed().as_secs_f64(),
-    };
+    let report = SolverReport::from_trr(stage, &rep, t0.elapsed().as_secs_f64());
     Ok((base, temp, report))
 }
 

@@ -147,39 +147,56 @@ fn compensated_method_ii_undoes_the_largest_drift() {
     }
 }
 
+/// The fitted temperature model of a noise-free drifting stand (seed 5, 100 + 100
+/// positions) by `method`.
+fn noise_free_model(method: &dyn Method, noise: bool) -> (model::TemperatureModel, Vec<f64>) {
+    let sc = drifting(1.0);
+    let st = |set, role| sc.stand(set, role, 100, 5, noise).unwrap().observations();
+    let (tilt, az) = (st(Set::Tilt, Role::Train), st(Set::Azimuth, Role::Train));
+    let fit = method
+        .fit(&FitData {
+            tilt: &tilt,
+            azimuth: &az,
+        })
+        .unwrap();
+    let Calibration::Sensor(c) = &fit.calibration else {
+        panic!("a sensor calibration")
+    };
+    let temps = tilt.iter().chain(&az).map(|o| o.temp_c.unwrap()).collect();
+    (c.temperature.expect("a temperature model"), temps)
+}
+
+/// The offset slopes of `t` are the simulated drift within `tol`.
+fn assert_slopes_are_the_drift(t: &model::TemperatureModel, tol: f64) {
+    let (o1, om) = (t.coefficients.acc.o1, t.coefficients.mag.o1);
+    for (got, want) in o1.iter().zip([3e-4, -3e-4, 1.5e-4]) {
+        assert!((got - want).abs() < tol, "Og_o1 {o1:?}");
+    }
+    for (got, want) in om.iter().zip([2e-5, -2e-5, 1e-5]) {
+        assert!((got - want).abs() < tol, "Om_o1 {om:?}");
+    }
+}
+
 /// The model is exact for the simulated drift: without noise, the fitted offset slopes
 /// are the simulated bias drift (3e-4 m/s^2 per degC) to round-off, and T0 is the mean
 /// training temperature; with noise they are estimates (printed).
 #[test]
 fn fitted_coefficients_are_the_drift() {
     for noise in [false, true] {
-        let sc = drifting(1.0);
-        let st = |set, role| sc.stand(set, role, 100, 5, noise).unwrap().observations();
-        let (tilt, az) = (st(Set::Tilt, Role::Train), st(Set::Azimuth, Role::Train));
-        let fit = method_i(Objective::TwoStage, TemperatureOrder::Linear)
-            .fit(&FitData {
-                tilt: &tilt,
-                azimuth: &az,
-            })
-            .unwrap();
-        let Calibration::Sensor(c) = &fit.calibration else {
-            panic!("a sensor calibration")
-        };
-        let t = c.temperature.expect("a temperature model");
-        let temps: Vec<f64> = tilt.iter().chain(&az).map(|o| o.temp_c.unwrap()).collect();
+        let (t, temps) = noise_free_model(
+            &method_i(Objective::TwoStage, TemperatureOrder::Linear),
+            noise,
+        );
         let mean = temps.iter().sum::<f64>() / temps.len() as f64;
         assert!((t.t0_c - mean).abs() < 1e-12);
-        let (o1, om) = (t.coefficients.acc.o1, t.coefficients.mag.o1);
-        println!("noise {noise}: Og_o1 {o1:?}, Om_o1 {om:?}");
+        println!(
+            "noise {noise}: Og_o1 {:?}, Om_o1 {:?}",
+            t.coefficients.acc.o1, t.coefficients.mag.o1
+        );
         if !noise {
             // the solver stops at gtol 1e-8 on residuals that are zero at the truth: the
             // slopes come out to ~1e-16 (1e-12 leaves room for other platforms' libm)
-            for (got, want) in o1.iter().zip([3e-4, -3e-4, 1.5e-4]) {
-                assert!((got - want).abs() < 1e-12, "Og_o1 {o1:?}");
-            }
-            for (got, want) in om.iter().zip([2e-5, -2e-5, 1e-5]) {
-                assert!((got - want).abs() < 1e-12, "Om_o1 {om:?}");
-            }
+            assert_slopes_are_the_drift(&t, 1e-12);
         }
     }
 }
@@ -432,35 +449,10 @@ fn compensated_vector_calibration_undoes_the_largest_drift() {
         assert!(p1[k] > 1.10 * p0[k], "{set} tilt: {p1:?} vs {p0:?}");
         assert!(pa1[k] > 1.10 * pa0[k], "{set} azimuth: {pa1:?} vs {pa0:?}");
     }
-    let sc = drifting(1.0);
-    let st = |set, role| sc.stand(set, role, 100, 5, false).unwrap().observations();
-    let (tilt, az) = (st(Set::Tilt, Role::Train), st(Set::Azimuth, Role::Train));
-    let fit = comp
-        .fit(&FitData {
-            tilt: &tilt,
-            azimuth: &az,
-        })
-        .unwrap();
-    let Calibration::Sensor(c) = &fit.calibration else {
-        panic!("a sensor calibration")
-    };
-    let t = c.temperature.expect("a temperature model");
     // noise-free readings, an exact model: LM's tolerances (1e-8 relative) leave the
     // slopes within ~1e-10 of the truth; 1e-9 is the tolerance
-    for (got, want) in t.coefficients.acc.o1.iter().zip([3e-4, -3e-4, 1.5e-4]) {
-        assert!(
-            (got - want).abs() < 1e-9,
-            "Og_o1 {:?}",
-            t.coefficients.acc.o1
-        );
-    }
-    for (got, want) in t.coefficients.mag.o1.iter().zip([2e-5, -2e-5, 1e-5]) {
-        assert!(
-            (got - want).abs() < 1e-9,
-            "Om_o1 {:?}",
-            t.coefficients.mag.o1
-        );
-    }
+    let (t, _) = noise_free_model(&comp, false);
+    assert_slopes_are_the_drift(&t, 1e-9);
 }
 
 /// A stand at one temperature determines no slope: the vector calibration says so, naming
