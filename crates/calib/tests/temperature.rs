@@ -147,9 +147,9 @@ fn compensated_method_ii_undoes_the_largest_drift() {
     }
 }
 
-/// The fitted temperature model of a noise-free drifting stand (seed 5, 100 + 100
-/// positions) by `method`.
-fn noise_free_model(method: &dyn Method, noise: bool) -> (model::TemperatureModel, Vec<f64>) {
+/// The fitted temperature model of the drifting stand (seed 5, 100 + 100
+/// positions, with or without noise) by `method`, and the positions' temperatures.
+fn drifting_fit(method: &dyn Method, noise: bool) -> (model::TemperatureModel, Vec<f64>) {
     let sc = drifting(1.0);
     let st = |set, role| sc.stand(set, role, 100, 5, noise).unwrap().observations();
     let (tilt, az) = (st(Set::Tilt, Role::Train), st(Set::Azimuth, Role::Train));
@@ -183,7 +183,7 @@ fn assert_slopes_are_the_drift(t: &model::TemperatureModel, tol: f64) {
 #[test]
 fn fitted_coefficients_are_the_drift() {
     for noise in [false, true] {
-        let (t, temps) = noise_free_model(
+        let (t, temps) = drifting_fit(
             &method_i(Objective::TwoStage, TemperatureOrder::Linear),
             noise,
         );
@@ -451,7 +451,7 @@ fn compensated_vector_calibration_undoes_the_largest_drift() {
     }
     // noise-free readings, an exact model: LM's tolerances (1e-8 relative) leave the
     // slopes within ~1e-10 of the truth; 1e-9 is the tolerance
-    let (t, _) = noise_free_model(&comp, false);
+    let (t, _) = drifting_fit(&comp, false);
     assert_slopes_are_the_drift(&t, 1e-9);
 }
 
