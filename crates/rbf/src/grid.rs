@@ -30,6 +30,7 @@ use faer::diag::Diag;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{self, ComputeEigenvectors, SelfAdjointEvdParams};
 use faer::{Mat, Par, Spec};
+use numeric::dot;
 use serde::{Deserialize, Serialize};
 
 use crate::cv::{CvMethod, LooErrors, score_candidate};
@@ -413,26 +414,6 @@ fn col_mut(m: &mut Mat<f64>, j: usize) -> &mut [f64] {
         .try_as_col_major_mut()
         .expect("an owned faer matrix is column-major")
         .as_slice_mut()
-}
-
-/// `x' y` with four partial sums (vectorises; the order is fixed, so results are
-/// reproducible).
-#[inline]
-fn dot(x: &[f64], y: &[f64]) -> f64 {
-    let mut acc = [0.0; 4];
-    let (xc, yc) = (x.chunks_exact(4), y.chunks_exact(4));
-    let tail: f64 = xc
-        .remainder()
-        .iter()
-        .zip(yc.remainder())
-        .map(|(a, b)| a * b)
-        .sum();
-    for (a, b) in xc.zip(yc) {
-        for k in 0..4 {
-            acc[k] += a[k] * b[k];
-        }
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 #[inline]
