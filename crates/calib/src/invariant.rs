@@ -148,6 +148,15 @@ impl Method for InvariantMethod {
         };
         fit.report.method = "invariant".into();
         fit.report.objective = "angles and invariants".into();
+        // its stages are Method I's joint machinery: name them by what they fit
+        for s in &mut fit.report.stages {
+            s.stage = s.stage.replacen("joint", "angles and invariants", 1);
+        }
+        for w in &mut fit.report.warnings {
+            if let Some(rest) = w.strip_prefix("joint: ") {
+                *w = format!("angles and invariants: {rest}");
+            }
+        }
         if dropped > 0 {
             fit.report.warnings.push(format!(
                 "{dropped} of {} positions with INC < {} deg give no azimuth row",
