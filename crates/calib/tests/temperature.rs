@@ -92,16 +92,25 @@ fn method_i(objective: Objective, temperature: TemperatureOrder) -> MethodI {
 /// lucky draw.
 const SEEDS: [u64; 4] = [1, 2, 3, 4];
 
+/// `mean_errors` of a compensated and a plain method without drift and at the sweep's
+/// largest drift: `[comp no-drift, comp max, plain no-drift, plain max]`, each (inclination,
+/// azimuth) as [`mean_errors`] gives them.
+fn drift_errors(comp: &dyn Method, plain: &dyn Method) -> [([f64; 2], [f64; 2]); 4] {
+    let (none, max) = (drifting(0.0), drifting(1.0));
+    [
+        mean_errors(comp, &none, &SEEDS),
+        mean_errors(comp, &max, &SEEDS),
+        mean_errors(plain, &none, &SEEDS),
+        mean_errors(plain, &max, &SEEDS),
+    ]
+}
+
 #[test]
 fn compensated_method_i_undoes_the_largest_drift_of_the_sweep() {
-    let (none, max) = (drifting(0.0), drifting(1.0));
     for objective in [Objective::Tilt, Objective::TwoStage] {
         let comp = method_i(objective, TemperatureOrder::Linear);
         let plain = method_i(objective, TemperatureOrder::None);
-        let (c0, ca0) = mean_errors(&comp, &none, &SEEDS);
-        let (c1, ca1) = mean_errors(&comp, &max, &SEEDS);
-        let (p0, pa0) = mean_errors(&plain, &none, &SEEDS);
-        let (p1, pa1) = mean_errors(&plain, &max, &SEEDS);
+        let [(c0, ca0), (c1, ca1), (p0, pa0), (p1, pa1)] = drift_errors(&comp, &plain);
         for (k, set) in ["noisy", "clean"].into_iter().enumerate() {
             println!(
                 "{objective} {set}: tilt compensated {:.5} -> {:.5} deg, uncompensated {:.5} -> {:.5} deg",
@@ -432,13 +441,9 @@ fn vector(temperature: TemperatureOrder) -> calib::VectorMethod {
 /// one does not; without noise its offset slopes are the simulated drift.
 #[test]
 fn compensated_vector_calibration_undoes_the_largest_drift() {
-    let (none, max) = (drifting(0.0), drifting(1.0));
     let comp = vector(TemperatureOrder::Linear);
     let plain = vector(TemperatureOrder::None);
-    let (c0, ca0) = mean_errors(&comp, &none, &SEEDS);
-    let (c1, ca1) = mean_errors(&comp, &max, &SEEDS);
-    let (p0, pa0) = mean_errors(&plain, &none, &SEEDS);
-    let (p1, pa1) = mean_errors(&plain, &max, &SEEDS);
+    let [(c0, ca0), (c1, ca1), (p0, pa0), (p1, pa1)] = drift_errors(&comp, &plain);
     for (k, set) in ["noisy", "clean"].into_iter().enumerate() {
         println!(
             "vector {set}: tilt compensated {:.5} -> {:.5}, uncompensated {:.5} -> {:.5}; azimuth compensated {:.5} -> {:.5}, uncompensated {:.5} -> {:.5} deg",
