@@ -170,7 +170,6 @@ impl NoiseModel {
     /// azimuth row).
     pub fn row_sigmas(&self, res: &AngleResiduals<'_>) -> Result<Vec<f64>> {
         let (sg2, sm2) = (self.noise.sigma_g.powi(2), self.noise.sigma_m.powi(2));
-        let rows = res.rows();
         self.row_parts(res)
             .iter()
             .enumerate()
@@ -182,7 +181,8 @@ impl NoiseModel {
                 if s.is_finite() && s > 0.0 {
                     Ok(s)
                 } else {
-                    let row = &rows[i];
+                    // the row map only for the message (the usual path needs it once)
+                    let row = res.rows()[i];
                     Err(Error::Invalid(format!(
                         "row {i} ({:?} of {:?} position {}) has no finite noise deviation ({s})",
                         row.kind, row.set, row.index
