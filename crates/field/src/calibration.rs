@@ -6,7 +6,10 @@ use crate::error::{Error, Result};
 use crate::frame::{World, inc_az, partner_axes, pointing_frame};
 use crate::joint::{Data, DipParam, Joint, Layout};
 use crate::{NamedJacobian, Pointing};
-use model::{BodyAxis, SensorErrors, Shot};
+use model::{
+    BodyAxis, ProbeTemperature, SensorErrors, SensorTemperature, Shot, TemperatureModel,
+    TemperatureOrder,
+};
 use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -62,6 +65,13 @@ pub struct Options {
     /// `true`: all residuals of the joint refinement weigh 1 (for comparison); `false`
     /// (default): weighted by their noise at the dip (see the README).
     pub unweighted: bool,
+    /// Temperature terms of each sensor fitted in the joint refinement (default none):
+    /// `K(T) = K0 (I + S1 dT + S2 dT^2)`, `O(T) = O0 + O1 dT + O2 dT^2`, `dT = T - T0`,
+    /// diagonal per axis. Needs every shot's `temp_c` and the joint stage.
+    pub temperature: TemperatureOrder,
+    /// The reference temperature T0, degC, of the temperature terms (default: the mean of
+    /// the shots' temperatures).
+    pub t0_c: Option<f64>,
 }
 
 impl Default for Options {
@@ -75,6 +85,8 @@ impl Default for Options {
             tol: 1e-10,
             max_nfev: 200,
             unweighted: false,
+            temperature: TemperatureOrder::None,
+            t0_c: None,
         }
     }
 }
@@ -95,11 +107,31 @@ impl Options {
         self.nonlinear = n;
         self
     }
+    /// Set the temperature terms.
+    pub fn temperature(mut self, t: TemperatureOrder) -> Self {
+        self.temperature = t;
+        self
+    }
+    /// Set the reference temperature T0, degC (`None`: the mean of the shots').
+    pub fn t0_c(mut self, t0: Option<f64>) -> Self {
+        self.t0_c = t0;
+        self
+    }
     fn check(&self) -> Result<()> {
         if let Some(d) = self.dip_deg
             && !(d.is_finite() && d.abs() < 90.0)
         {
             return Err(Error::Dip(d));
+        }
+        if self.temperature.is_some() && self.stage != Stage::Joint {
+            return Err(Error::TemperatureStage {
+                order: self.temperature,
+            });
+        }
+        if let Some(t0) = self.t0_c
+            && !(-273.15..=1000.0).contains(&t0)
+        {
+            return Err(Error::ReferenceTemperature(t0));
         }
         match self.nonlinear {
             NonLinear::Order(k) | NonLinear::Auto { max_order: k } if k > 2 => {
@@ -154,6 +186,9 @@ pub(crate) struct Inner {
     pub x: Vec<f64>,
     /// Centre and scale of the raw readings (accelerometer, magnetometer).
     pub norm: [(Vector3<f64>, f64); 2],
+    /// Reference temperature T0 (degC) and the scale of `T - T0` (degC per unit of the
+    /// solver's temperature); `(0, 1)` without temperature terms.
+    pub temp_norm: (f64, f64),
     pub group_ids: Vec<u32>,
 }
 
@@ -182,6 +217,10 @@ pub struct FieldCalibration {
     pub stage: Stage,
     /// The joint refinement's summary (`None` for the earlier stages).
     pub solve: Option<SolveSummary>,
+    /// The temperature terms (`None` without): order, T0 (degC) and per sensor `s1` (1 /
+    /// degC), `o1` (raw units / degC) and, quadratic, `s2`, `o2` (per degC^2), with `acc`
+    /// and `mag` as `(K0, O0)` at T0.
+    pub temperature: Option<TemperatureModel>,
     #[serde(skip)]
     a_g: Matrix3<f64>,
     #[serde(skip)]
@@ -197,6 +236,8 @@ pub(crate) struct Prepared {
     pub group: Vec<Option<usize>>,
     pub group_ids: Vec<u32>,
     pub counts: Vec<usize>,
+    /// Recorded temperatures, degC.
+    pub temps: Vec<Option<f64>>,
 }
 
 pub(crate) fn prepare(shots: &[Shot], need_groups: bool) -> Result<Prepared> {
@@ -238,7 +279,49 @@ pub(crate) fn prepare(shots: &[Shot], need_groups: bool) -> Result<Prepared> {
         group: shots.iter().map(|s| s.group.and_then(dense)).collect(),
         counts: counts.values().copied().collect(),
         group_ids,
+        temps: shots.iter().map(|s| s.temp_c).collect(),
     })
+}
+
+/// Temperatures closer than this count as one when the distinct temperatures of a
+/// temperature fit are counted, degC (a thermometer's resolution; the same rule as the
+/// stand methods').
+pub const SAME_TEMPERATURE_C: f64 = 0.01;
+
+/// The reference temperature and each shot's `T - T0` for a temperature fit of `order`:
+/// every shot needs a finite temperature, and the shots need at least `order + 1`
+/// distinct temperatures (two for a slope, three for a curvature).
+fn temperatures(
+    temps: &[Option<f64>],
+    order: TemperatureOrder,
+    t0: Option<f64>,
+) -> Result<(f64, Vec<f64>)> {
+    let mut t = Vec::with_capacity(temps.len());
+    for (index, v) in temps.iter().enumerate() {
+        match v {
+            None => return Err(Error::MissingTemperature { index, order }),
+            Some(x) if !x.is_finite() => {
+                return Err(Error::NonFiniteTemperature { index, value: *x });
+            }
+            Some(x) => t.push(*x),
+        }
+    }
+    let needed = match order {
+        TemperatureOrder::Quadratic => 3,
+        _ => 2,
+    };
+    let mut distinct = t.clone();
+    distinct.sort_by(f64::total_cmp);
+    distinct.dedup_by(|a, b| (*a - *b).abs() < SAME_TEMPERATURE_C);
+    if distinct.len() < needed {
+        return Err(Error::TooFewTemperatures {
+            order,
+            needed,
+            found: distinct,
+        });
+    }
+    let t0 = t0.unwrap_or_else(|| t.iter().sum::<f64>() / t.len() as f64);
+    Ok((t0, t.iter().map(|x| x - t0).collect()))
 }
 
 /// Calibrate a device from reference-free shots: free shots in spread-out directions and
@@ -387,6 +470,15 @@ fn build(
         (v.iter().map(|x| (x - c).norm_squared()).sum::<f64>() / v.len() as f64).sqrt()
     };
     let (sg, sm) = (scale(&prep.g, &og), scale(&prep.m, &om));
+    // Temperatures centred on T0 and scaled by their rms, so the temperature terms are of
+    // the order of the relative change they make (the rms is > 0: two distinct values).
+    let (temp_norm, dt) = if opts.temperature.is_some() {
+        let (t0, dt) = temperatures(&prep.temps, opts.temperature, opts.t0_c)?;
+        let ts = (dt.iter().map(|x| x * x).sum::<f64>() / dt.len() as f64).sqrt();
+        ((t0, ts), dt.iter().map(|x| x / ts).collect())
+    } else {
+        ((0.0, 1.0), Vec::new())
+    };
     let data = Data {
         g: prep.g.iter().map(|v| (v - og) / sg).collect(),
         m: prep.m.iter().map(|v| (v - om) / sm).collect(),
@@ -397,6 +489,7 @@ fn build(
         } else {
             crate::joint::weights(dip)
         },
+        dt,
     };
     let layout = Layout {
         n_groups,
@@ -405,10 +498,12 @@ fn build(
             None => DipParam::Estimated,
         },
         order,
+        temp: opts.temperature,
         axis,
         full: false,
         eliminate: false,
     };
+    // The temperature terms start at zero (the ellipsoid stages ignore temperature).
     let mut x = vec![0.0; layout.n()];
     x[..6].copy_from_slice(&sym_to(&(ag * sg)));
     x[layout.am()..layout.am() + 9].copy_from_slice(&row_major(&(am * sm)));
@@ -423,6 +518,7 @@ fn build(
         layout,
         x,
         norm: [(og, sg), (om, sm)],
+        temp_norm,
         group_ids: prep.group_ids.clone(),
     };
     let solve = if opts.stage == Stage::Joint {
@@ -511,15 +607,34 @@ pub(crate) fn assemble(
     let mut a_m = pr.am / sm;
     let og = cg + pr.og * sg;
     let om = cm + pr.om * sm;
+    // Temperature terms in degC: `t = dT / ts`, so a term of degree k divides by ts^k, and
+    // the offsets' terms are in raw units (times the sensor's scale).
+    let (t0_c, ts) = inner.temp_norm;
+    let raw_temp = |t: &SensorTemperature, s: f64| SensorTemperature {
+        s1: t.s1 / ts,
+        o1: t.o1 * (s / ts),
+        s2: t.s2 / (ts * ts),
+        o2: t.o2 * (s / (ts * ts)),
+    };
+    let (tg, tm) = (raw_temp(&pr.tg, sg), raw_temp(&pr.tm, sm));
     if l.order == 0 {
         // Normalise: mean calibrated norm 1 (the magnitude residuals already make it so
         // within the noise; this makes it exact).
-        let mean =
-            |a: &Matrix3<f64>, o: &Vector3<f64>, d: &[Vector3<f64>], c: &Vector3<f64>, s: f64| {
-                d.iter().map(|v| (a * (v * s + c - o)).norm()).sum::<f64>() / d.len() as f64
-            };
-        let kg = mean(&a_g, &og, &inner.data.g, &cg, sg);
-        let km = mean(&a_m, &om, &inner.data.m, &cm, sm);
+        let dt = |i: usize| inner.data.dt.get(i).map_or(0.0, |t| t * ts);
+        let mean = |a: &Matrix3<f64>,
+                    o: &Vector3<f64>,
+                    t: &SensorTemperature,
+                    d: &[Vector3<f64>],
+                    c: &Vector3<f64>,
+                    s: f64| {
+            d.iter()
+                .enumerate()
+                .map(|(i, v)| thermal(a, o, t, &(v * s + c), dt(i)).norm())
+                .sum::<f64>()
+                / d.len() as f64
+        };
+        let kg = mean(&a_g, &og, &tg, &inner.data.g, &cg, sg);
+        let km = mean(&a_m, &om, &tm, &inner.data.m, &cm, sm);
         if kg > 0.0 && km > 0.0 {
             a_g /= kg;
             a_m /= km;
@@ -556,29 +671,86 @@ pub(crate) fn assemble(
         groups,
         stage,
         solve,
+        temperature: l.temp.is_some().then_some(TemperatureModel {
+            order: l.temp,
+            t0_c,
+            coefficients: ProbeTemperature { acc: tg, mag: tm },
+        }),
         a_g,
         a_m,
         inner,
     })
 }
 
+/// `D^-1 A (v - O - O1 dT - O2 dT^2)`, `D = I + S1 dT + S2 dT^2`.
+#[inline]
+fn thermal(
+    a: &Matrix3<f64>,
+    o: &Vector3<f64>,
+    t: &SensorTemperature,
+    v: &Vector3<f64>,
+    dt: f64,
+) -> Vector3<f64> {
+    (a * (v - o - t.offset_change(dt))).component_div(&t.scale_factors(dt))
+}
+
 impl FieldCalibration {
-    /// Calibrated body-frame gravity and field of one raw reading pair.
-    pub fn correct(&self, g: &Vector3<f64>, m: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
-        let (gc, _) = crate::joint::odd_poly(&(self.a_g * (g - self.acc.o)), &self.nonlinear_acc);
-        let (mc, _) = crate::joint::odd_poly(&(self.a_m * (m - self.mag.o)), &self.nonlinear_mag);
-        (gc, mc)
+    /// Calibrated body-frame gravity and field of one raw reading pair recorded at
+    /// `temp_c` (degC; needed when the calibration has temperature terms, ignored when
+    /// not).
+    pub fn correct(
+        &self,
+        g: &Vector3<f64>,
+        m: &Vector3<f64>,
+        temp_c: Option<f64>,
+    ) -> Result<(Vector3<f64>, Vector3<f64>)> {
+        self.correct_at(g, m, temp_c, 0)
+    }
+
+    /// [`FieldCalibration::correct`]; `index` names the shot in the error.
+    pub(crate) fn correct_at(
+        &self,
+        g: &Vector3<f64>,
+        m: &Vector3<f64>,
+        temp_c: Option<f64>,
+        index: usize,
+    ) -> Result<(Vector3<f64>, Vector3<f64>)> {
+        let zero = SensorTemperature::default();
+        let (tg, tm, dt) = match &self.temperature {
+            None => (&zero, &zero, 0.0),
+            Some(t) => {
+                let dt = match temp_c {
+                    None => {
+                        return Err(Error::MissingTemperature {
+                            index,
+                            order: t.order,
+                        });
+                    }
+                    Some(x) if !x.is_finite() => {
+                        return Err(Error::NonFiniteTemperature { index, value: x });
+                    }
+                    Some(x) => x - t.t0_c,
+                };
+                (&t.coefficients.acc, &t.coefficients.mag, dt)
+            }
+        };
+        let xg = thermal(&self.a_g, &self.acc.o, tg, g, dt);
+        let xm = thermal(&self.a_m, &self.mag.o, tm, m, dt);
+        let (gc, _) = crate::joint::odd_poly(&xg, &self.nonlinear_acc);
+        let (mc, _) = crate::joint::odd_poly(&xm, &self.nonlinear_mag);
+        Ok((gc, mc))
     }
 
     /// The world direction (north, east, down) of the pointing axis for one raw reading
-    /// pair; `index` names the shot in the error.
+    /// pair recorded at `temp_c`; `index` names the shot in the error.
     pub fn direction_of(
         &self,
         g: &Vector3<f64>,
         m: &Vector3<f64>,
+        temp_c: Option<f64>,
         index: usize,
     ) -> Result<Vector3<f64>> {
-        let (gc, mc) = self.correct(g, m);
+        let (gc, mc) = self.correct_at(g, m, temp_c, index)?;
         let w = World::new(&gc, &mc).ok_or_else(|| Error::ShotFieldsParallel {
             index,
             angle_deg: crate::frame::angle(&gc, &mc).to_degrees(),
@@ -586,15 +758,27 @@ impl FieldCalibration {
         Ok(w.coords(&self.pointing_axis))
     }
 
-    /// Inclination, azimuth and toolface of the pointing axis for one raw reading pair.
-    pub fn pointing(&self, g: &Vector3<f64>, m: &Vector3<f64>) -> Result<Pointing> {
-        self.pointing_at(g, m, 0)
+    /// Inclination, azimuth and toolface of the pointing axis for one raw reading pair
+    /// recorded at `temp_c` (degC; needed when the calibration has temperature terms).
+    pub fn pointing(
+        &self,
+        g: &Vector3<f64>,
+        m: &Vector3<f64>,
+        temp_c: Option<f64>,
+    ) -> Result<Pointing> {
+        self.pointing_at(g, m, temp_c, 0)
     }
 
-    fn pointing_at(&self, g: &Vector3<f64>, m: &Vector3<f64>, index: usize) -> Result<Pointing> {
-        let w = self.direction_of(g, m, index)?;
+    fn pointing_at(
+        &self,
+        g: &Vector3<f64>,
+        m: &Vector3<f64>,
+        temp_c: Option<f64>,
+        index: usize,
+    ) -> Result<Pointing> {
+        let w = self.direction_of(g, m, temp_c, index)?;
         let (inc, az) = inc_az(&w);
-        let (gc, _) = self.correct(g, m);
+        let (gc, _) = self.correct_at(g, m, temp_c, index)?;
         let (xp, yp) = pointing_frame(self.axis, &self.pointing_axis);
         let tf = gc.dot(&yp).atan2(-gc.dot(&xp));
         Ok(Pointing {
@@ -604,12 +788,12 @@ impl FieldCalibration {
         })
     }
 
-    /// [`FieldCalibration::pointing`] for every shot, in input order.
+    /// [`FieldCalibration::pointing`] for every shot (at its `temp_c`), in input order.
     pub fn angles(&self, shots: &[Shot]) -> Result<Vec<Pointing>> {
         shots
             .iter()
             .enumerate()
-            .map(|(i, s)| self.pointing_at(&s.g, &s.m, i))
+            .map(|(i, s)| self.pointing_at(&s.g, &s.m, s.temp_c, i))
             .collect()
     }
 

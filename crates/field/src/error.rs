@@ -165,6 +165,53 @@ pub enum Error {
     /// A non-linear order above 2.
     #[error("non-linear order {0} is not supported: use 0 (off), 1 (cubic) or 2 (cubic + quintic)")]
     NonLinearOrder(usize),
+    /// A temperature fit, or a calibration with temperature terms, given a shot without a
+    /// temperature.
+    #[error(
+        "shot {index} has no temperature (temp_c): a calibration with {order} temperature terms \
+         needs the temperature of every shot"
+    )]
+    MissingTemperature {
+        /// Index of the shot in the input.
+        index: usize,
+        /// The calibration's temperature order.
+        order: model::TemperatureOrder,
+    },
+    /// A shot with a non-finite temperature.
+    #[error("shot {index}: temperature {value} degC is not finite")]
+    NonFiniteTemperature {
+        /// Index of the shot in the input.
+        index: usize,
+        /// The temperature.
+        value: f64,
+    },
+    /// A temperature fit whose shots have too few distinct temperatures.
+    #[error(
+        "a {order} temperature fit needs shots at {needed} or more distinct temperatures, \
+         found {}: {}; the temperature terms are not determined (take shots across the \
+         temperature range, or fit without temperature terms)",
+        found.len(), temperature_list(found)
+    )]
+    TooFewTemperatures {
+        /// The order asked for.
+        order: model::TemperatureOrder,
+        /// Distinct temperatures it needs.
+        needed: usize,
+        /// The distinct temperatures found, degC, ascending.
+        found: Vec<f64>,
+    },
+    /// Temperature terms asked for at a stage that has no joint refinement.
+    #[error(
+        "{order} temperature terms are fitted in the joint refinement only: use the joint stage \
+         or no temperature terms"
+    )]
+    TemperatureStage {
+        /// The order asked for.
+        order: model::TemperatureOrder,
+    },
+    /// A reference temperature outside [-273.15, 1000] degC.
+    #[error("reference temperature T0 = {0} degC is outside [-273.15, 1000] degC")]
+    ReferenceTemperature(f64),
     /// The solver failed.
     #[error("{stage}: {cause}")]
     Solver {
@@ -176,4 +223,13 @@ pub enum Error {
     /// The error model failed (a singular sensitivity matrix).
     #[error(transparent)]
     Model(#[from] model::Error),
+}
+
+/// `25 degC, 80 degC`, the first 8 of a list.
+fn temperature_list(t: &[f64]) -> String {
+    let mut v: Vec<String> = t.iter().take(8).map(|x| format!("{x} degC")).collect();
+    if t.len() > 8 {
+        v.push(format!("... ({} more)", t.len() - 8));
+    }
+    v.join(", ")
 }

@@ -104,8 +104,8 @@ pub fn evaluate(cal: &FieldCalibration, shots: &[Shot]) -> Result<Evaluation> {
     let n = shots.len() as f64;
     let mut mag = 0.0;
     let mut dips = Vec::with_capacity(shots.len());
-    for s in shots {
-        let (g, m) = cal.correct(&s.g, &s.m);
+    for (i, s) in shots.iter().enumerate() {
+        let (g, m) = cal.correct_at(&s.g, &s.m, s.temp_c, i)?;
         mag += (g.norm() - 1.0).abs() + (m.norm() - 1.0).abs();
         let c = (g.dot(&m) / (g.norm() * m.norm())).clamp(-1.0, 1.0);
         dips.push(c.asin().to_degrees());
@@ -122,7 +122,7 @@ pub fn evaluate(cal: &FieldCalibration, shots: &[Shot]) -> Result<Evaluation> {
             .iter()
             .enumerate()
             .filter(|(_, s)| s.group == Some(id))
-            .map(|(i, s)| cal.direction_of(&s.g, &s.m, i))
+            .map(|(i, s)| cal.direction_of(&s.g, &s.m, s.temp_c, i))
             .collect::<Result<_>>()?;
         let mean = dirs.iter().sum::<Vector3<f64>>().normalize();
         let angles: Vec<f64> = dirs
@@ -195,11 +195,11 @@ pub fn loo_of(
         } else {
             calibrate_prepared(&without(&prep, i), axis, &opts, order)?
         };
-        let wi = ci.direction_of(&shots[i].g, &shots[i].m, i)?;
+        let wi = ci.direction_of(&shots[i].g, &shots[i].m, shots[i].temp_c, i)?;
         let mut rest = Vector3::zeros();
         for (j, sj) in shots.iter().enumerate() {
             if j != i && prep.group[j] == Some(k) {
-                rest += ci.direction_of(&sj.g, &sj.m, j)?;
+                rest += ci.direction_of(&sj.g, &sj.m, sj.temp_c, j)?;
             }
         }
         out.push(LooShot {
@@ -246,6 +246,13 @@ fn without(p: &Prepared, i: usize) -> Prepared {
             .collect(),
         group_ids: p.group_ids.clone(),
         counts,
+        temps: p
+            .temps
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .map(|(_, t)| *t)
+            .collect(),
     }
 }
 

@@ -7,14 +7,17 @@
 //! sqrt(1 - a_k^2 - b_k^2) d0_k` with `(t1, t2)` a fixed basis across the group's starting
 //! direction `d0_k`; eliminated, `d_k` is the unit vector nearest the group's `w`.
 //!
-//! Calibrated vectors: `g = h(A_g (G' - O_g); c_g)`, `m = h(A_m (M'' - O_m); c_m)` with
-//! `h_j(x) = x_j + sum_k c_kj x_j^(2k+3)` (the optional odd polynomial, `order` terms per
-//! axis; none by default). Raw readings enter centred and scaled per sensor (see
+//! Calibrated vectors: `g = h(D_g^-1 A_g (G' - O_g(T)); c_g)`, `m = h(D_m^-1 A_m (M'' -
+//! O_m(T)); c_m)` with `h_j(x) = x_j + sum_k c_kj x_j^(2k+3)` (the optional odd
+//! polynomial, `order` terms per axis; none by default) and the optional temperature terms
+//! of the model crate's convention, `D = I + S1 t + S2 t^2`, `O(T) = O + O1 t + O2 t^2`
+//! (diagonal per axis; `t` the scaled temperature of the shot; none by default). Raw
+//! readings enter centred and scaled per sensor and temperatures centred and scaled (see
 //! [`Data`]), so all parameters are of order one.
 
 use crate::ellipsoid::sym_from;
 use crate::frame::{coords_with_derivatives, partner_axes};
-use model::BodyAxis;
+use model::{BodyAxis, SensorTemperature, TemperatureOrder};
 use nalgebra::{Matrix3, RowVector3, Vector3};
 
 /// Shots in the solver's coordinates.
@@ -30,6 +33,17 @@ pub(crate) struct Data {
     pub basis: Vec<[Vector3<f64>; 3]>,
     /// Weights of the magnitude, dip and direction residuals (see [`weights`]).
     pub weights: [f64; 3],
+    /// Per shot its scaled temperature `(T - T0) / t_scale` (empty: all zero, no
+    /// temperature terms).
+    pub dt: Vec<f64>,
+}
+
+impl Data {
+    /// The scaled temperature of shot `i`.
+    #[inline]
+    fn dt(&self, i: usize) -> f64 {
+        self.dt.get(i).copied().unwrap_or(0.0)
+    }
 }
 
 /// Residual weights `1 / s` from each residual's noise, in units of the per-component noise
@@ -68,6 +82,8 @@ pub(crate) struct Layout {
     pub n_groups: usize,
     pub dip: DipParam,
     pub order: usize,
+    /// Temperature terms of each sensor (after the non-linear terms).
+    pub temp: TemperatureOrder,
     pub axis: BodyAxis,
     /// `false`: the gauge-fixed solve parameters (symmetric `A_g`, two tilts of the pointing
     /// axis). `true`: the over-complete physical parameters (general `A_g`, a 3-component
@@ -114,8 +130,16 @@ impl Layout {
     pub fn nlm(&self) -> usize {
         self.nlg() + 3 * self.order
     }
-    pub fn grp(&self) -> usize {
+    /// The accelerometer's temperature terms (`s1`, `o1`, then `s2`, `o2`).
+    pub fn tg(&self) -> usize {
         self.nlm() + 3 * self.order
+    }
+    /// The magnetometer's temperature terms.
+    pub fn tm(&self) -> usize {
+        self.tg() + self.temp.n_terms()
+    }
+    pub fn grp(&self) -> usize {
+        self.tm() + self.temp.n_terms()
     }
     pub fn n(&self) -> usize {
         self.grp() + if self.eliminate { 0 } else { 2 * self.n_groups }
@@ -184,6 +208,8 @@ impl Layout {
                 }
             }
         }
+        v.extend(self.temp.names("Kg", "Og"));
+        v.extend(self.temp.names("Km", "Om"));
         for id in group_ids
             .iter()
             .take(if self.eliminate { 0 } else { self.n_groups })
@@ -226,6 +252,9 @@ pub(crate) struct Params {
     pub dip: f64,
     pub cg: Vec<[f64; 3]>,
     pub cm: Vec<[f64; 3]>,
+    /// Temperature terms (in the scaled temperature).
+    pub tg: SensorTemperature,
+    pub tm: SensorTemperature,
 }
 
 pub(crate) fn v3(x: &[f64]) -> Vector3<f64> {
@@ -283,6 +312,8 @@ impl Layout {
             dip,
             cg: read(self.nlg()),
             cm: read(self.nlm()),
+            tg: SensorTemperature::unpack(self.temp, &x[self.tg()..self.tm()]),
+            tm: SensorTemperature::unpack(self.temp, &x[self.tm()..self.grp()]),
         }
     }
 }
@@ -356,11 +387,14 @@ impl<'a> Joint<'a> {
             if Some(i) == self.skip {
                 continue;
             }
-            let ug = self.data.g[i] - pr.og;
-            let xg = pr.ag * ug;
+            let dt = self.data.dt(i);
+            let ug = self.data.g[i] - pr.og - pr.tg.offset_change(dt);
+            let dg = pr.tg.scale_factors(dt);
+            let xg = (pr.ag * ug).component_div(&dg);
             let (g, dhg) = odd_poly(&xg, &pr.cg);
-            let um = self.data.m[i] - pr.om;
-            let ym = pr.am * um;
+            let um = self.data.m[i] - pr.om - pr.tm.offset_change(dt);
+            let dm = pr.tm.scale_factors(dt);
+            let ym = (pr.am * um).component_div(&dm);
             let (m, dhm) = odd_poly(&ym, &pr.cm);
             let (gn, mn) = (g.norm(), m.norm());
             let (gh, mh) = (g / gn, m / mn);
@@ -386,9 +420,12 @@ impl<'a> Joint<'a> {
                     ug: &ug,
                     xg: &xg,
                     dhg: &dhg,
+                    dg: &dg,
                     um: &um,
                     ym: &ym,
                     dhm: &dhm,
+                    dm: &dm,
+                    dt,
                     pr: &pr,
                 };
                 let z = RowVector3::zeros();
@@ -516,9 +553,15 @@ impl<'a> Joint<'a> {
     }
 
     /// Fill the sensor columns of one row from `d r / d g` and `d r / d m`.
+    ///
+    /// With `x = D^-1 A u`, `u = v - O - O1 t - O2 t^2` and `q = d r / d x`: `d r / d A_ab
+    /// = (q_a / d_a) u_b`, `d r / d O = -(q ./ d)^T A` (times `t`, `t^2` for `O1`, `O2`),
+    /// `d r / d s1_a = -(q_a / d_a) x_a t` (times `t^2` for `s2`).
     fn fill(&self, row: &mut [f64], drg: &RowVector3<f64>, drm: &RowVector3<f64>, c: &Ctx<'_>) {
         let l = &self.layout;
-        let q = drg.component_mul(&c.dhg.transpose());
+        let q = drg
+            .component_mul(&c.dhg.transpose())
+            .component_div(&c.dg.transpose());
         let u = c.ug;
         if l.full {
             for a in 0..3 {
@@ -536,7 +579,9 @@ impl<'a> Joint<'a> {
         }
         let dog = -(q * c.pr.ag);
         row[l.og()..l.og() + 3].copy_from_slice(dog.as_slice());
-        let qm = drm.component_mul(&c.dhm.transpose());
+        let qm = drm
+            .component_mul(&c.dhm.transpose())
+            .component_div(&c.dm.transpose());
         let am = l.am();
         for a in 0..3 {
             for b in 0..3 {
@@ -545,6 +590,21 @@ impl<'a> Joint<'a> {
         }
         let dom = -(qm * c.pr.am);
         row[l.om()..l.om() + 3].copy_from_slice(dom.as_slice());
+        if l.temp.is_some() {
+            let t = c.dt;
+            let quad = l.temp == TemperatureOrder::Quadratic;
+            for (off, qq, x, dof) in [(l.tg(), &q, c.xg, &dog), (l.tm(), &qm, c.ym, &dom)] {
+                for a in 0..3 {
+                    let ds = -qq[a] * x[a];
+                    row[off + a] = ds * t;
+                    row[off + 3 + a] = dof[a] * t;
+                    if quad {
+                        row[off + 6 + a] = ds * t * t;
+                        row[off + 9 + a] = dof[a] * t * t;
+                    }
+                }
+            }
+        }
         for k in 0..l.order {
             for j in 0..3 {
                 let pg = c.xg[j].powi(2 * k as i32 + 3);
@@ -560,9 +620,12 @@ struct Ctx<'a> {
     ug: &'a Vector3<f64>,
     xg: &'a Vector3<f64>,
     dhg: &'a Vector3<f64>,
+    dg: &'a Vector3<f64>,
     um: &'a Vector3<f64>,
     ym: &'a Vector3<f64>,
     dhm: &'a Vector3<f64>,
+    dm: &'a Vector3<f64>,
+    dt: f64,
     pr: &'a Params,
 }
 
@@ -636,6 +699,8 @@ mod tests {
                 group,
                 basis,
                 weights: weights(0.9),
+                // Scaled temperatures: order one, as the calibration makes them.
+                dt: (0..n).map(|_| r.random_range(-1.5..1.5)).collect(),
             },
             x,
             p0,
@@ -656,12 +721,14 @@ mod tests {
             axis in 0usize..3,
             skip in proptest::option::of(0usize..14),
             eliminate in any::<bool>(),
+            temp in 0usize..3,
         ) {
             let layout = Layout {
                 eliminate,
                 n_groups: 2,
                 dip: if estimated { DipParam::Estimated } else { DipParam::Known(0.9) },
                 order,
+                temp: TemperatureOrder::ALL[temp],
                 axis: BodyAxis::ALL[axis],
                 full,
             };
@@ -693,12 +760,13 @@ mod tests {
     #[test]
     fn names_match_columns() {
         for full in [false, true] {
-            for order in 0..3 {
+            for (order, temp) in (0..3).zip(TemperatureOrder::ALL) {
                 let l = Layout {
                     eliminate: false,
                     n_groups: 3,
                     dip: DipParam::Estimated,
                     order,
+                    temp,
                     axis: BodyAxis::Y,
                     full,
                 };
@@ -709,6 +777,16 @@ mod tests {
                 assert_eq!(names[l.om() + 2], "Om_z");
                 assert_eq!(names[l.dip()], "dip");
                 assert_eq!(names[l.grp() + 5], "group9_t2");
+                if temp.is_some() {
+                    assert_eq!(names[l.tg()], "Kg_s1_x");
+                    assert_eq!(names[l.tg() + 5], "Og_o1_z");
+                    assert_eq!(names[l.tm() + 1], "Km_s1_y");
+                    assert_eq!(names[l.tm() + 3], "Om_o1_x");
+                }
+                if temp == TemperatureOrder::Quadratic {
+                    assert_eq!(names[l.tm() + 8], "Km_s2_z");
+                    assert_eq!(names[l.tm() + 11], "Om_o2_z");
+                }
                 if !full {
                     // y axis: its tilts are towards z and x.
                     assert_eq!(names[l.ax()], "axis_tilt_z");

@@ -182,9 +182,9 @@ fn a_single_reading_with_parallel_fields() {
     let cal = calibrate(&s, BodyAxis::Y, &Options::default()).unwrap();
     // A raw pair whose calibrated fields are parallel: m along g.
     let g = s[0].g;
-    let gc = cal.correct(&g, &s[0].m).0;
+    let gc = cal.correct(&g, &s[0].m, None).unwrap().0;
     let m_raw = cal.mag.k * gc + cal.mag.o;
-    let e = cal.pointing(&g, &m_raw).unwrap_err();
+    let e = cal.pointing(&g, &m_raw, None).unwrap_err();
     assert!(matches!(e, Error::ShotFieldsParallel { .. }), "{e}");
     let _ = Matrix3::<f64>::identity();
 }

@@ -99,8 +99,8 @@ fn convergence(devices: u64, noise: f64, seed0: u64) {
                     .iter()
                     .map(|sh| {
                         field::frame::angle(
-                            &reference.direction_of(&sh.g, &sh.m, 0).unwrap(),
-                            &cal.direction_of(&sh.g, &sh.m, 0).unwrap(),
+                            &reference.direction_of(&sh.g, &sh.m, None, 0).unwrap(),
+                            &cal.direction_of(&sh.g, &sh.m, None, 0).unwrap(),
                         )
                         .to_degrees()
                     })

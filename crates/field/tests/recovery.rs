@@ -46,7 +46,7 @@ fn noiseless_joint_recovers_the_truth_up_to_the_gauges() {
         // Every shot's pointing inclination and azimuth equal the truth's.
         for s in &shots {
             let w = t.direction(&s.g, &s.m);
-            let e = cal.direction_of(&s.g, &s.m, 0).unwrap();
+            let e = cal.direction_of(&s.g, &s.m, None, 0).unwrap();
             assert!(field::frame::angle(&w, &e).to_degrees() < 1e-6);
         }
         let ev = evaluate(&cal, &shots).unwrap();
