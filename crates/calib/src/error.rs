@@ -61,6 +61,9 @@ pub enum Error {
     /// The RBF design failed.
     #[error("RBF network: {0}")]
     Rbf(rbf::Error),
+    /// The reference-free (field) calibration failed.
+    #[error("reference-free calibration: {0}")]
+    Field(String),
     /// A linear-algebra failure in the identifiability analysis.
     #[error("identifiability analysis: {0}")]
     Linalg(String),

@@ -105,24 +105,13 @@ impl InvariantMethod {
     }
 }
 
-/// The positions of both training sets, once each (a stand file used as both sets counts
-/// once).
-pub fn union(data: &FitData<'_>) -> Vec<Observation> {
-    let same = std::ptr::eq(data.tilt, data.azimuth) || data.tilt == data.azimuth;
-    if same {
-        data.tilt.to_vec()
-    } else {
-        data.tilt.iter().chain(data.azimuth).copied().collect()
-    }
-}
-
 impl Method for InvariantMethod {
     fn label(&self) -> String {
         format!("invariant {}", self.param)
     }
 
     fn fit(&self, data: &FitData<'_>) -> Result<Fit> {
-        let all = union(data);
+        let all = data.positions();
         if all.is_empty() {
             return Err(Error::MissingData {
                 objective: "invariant".into(),

@@ -4,6 +4,7 @@
 pub mod angles;
 pub mod calibration;
 pub mod error;
+pub mod field_method;
 pub mod identify;
 pub mod invariant;
 pub mod method;
@@ -20,6 +21,7 @@ pub mod vector;
 
 pub use calibration::{Angles, Calibration, Evaluation, Fit, SensorCalibration};
 pub use error::{Error, Result};
+pub use field_method::FieldMethod;
 pub use invariant::InvariantMethod;
 pub use method::{FitData, InitialGuess, Method, Objective};
 pub use method_i::MethodI;
@@ -29,7 +31,8 @@ pub use noise::{NoiseModel, SensorNoise};
 pub use rbf_comp::{RbfCalibration, RbfMethod};
 pub use report::{FitReport, SolverReport, Termination};
 pub use spec::{
-    InvariantSpec, MethodKind, MethodSpec, RbfSpec, Site, SqpSpec, TrrSpec, VectorSpec,
+    FieldSpec, FieldStage, InvariantSpec, MethodKind, MethodSpec, RbfSpec, Site, SqpSpec, TrrSpec,
+    VectorSpec,
 };
 pub use stats::ErrorStats;
 pub use vector::VectorMethod;

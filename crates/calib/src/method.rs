@@ -17,6 +17,19 @@ pub struct FitData<'a> {
     pub azimuth: &'a [Observation],
 }
 
+impl FitData<'_> {
+    /// The positions of both training sets, once each (a stand file used as both sets
+    /// counts once).
+    pub fn positions(&self) -> Vec<Observation> {
+        let same = std::ptr::eq(self.tilt, self.azimuth) || self.tilt == self.azimuth;
+        if same {
+            self.tilt.to_vec()
+        } else {
+            self.tilt.iter().chain(self.azimuth).copied().collect()
+        }
+    }
+}
+
 /// Every calibration method: fit on stand data, return a calibration and a report.
 pub trait Method {
     /// A short name for tables (`trr tilt symmetric`).

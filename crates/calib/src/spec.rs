@@ -32,16 +32,19 @@ pub enum MethodKind {
     Vector,
     /// Angle-and-invariant calibration (INC and AZ recorded, no toolface).
     Invariant,
+    /// Reference-free (field) calibration: the readings' physics alone.
+    Field,
 }
 
 impl MethodKind {
     /// All kinds.
-    pub const ALL: [MethodKind; 5] = [
+    pub const ALL: [MethodKind; 6] = [
         Self::Trr,
         Self::Sqp,
         Self::Rbf,
         Self::Vector,
         Self::Invariant,
+        Self::Field,
     ];
 
     /// Its name in files and on the command line.
@@ -52,6 +55,7 @@ impl MethodKind {
             Self::Rbf => "rbf",
             Self::Vector => "vector",
             Self::Invariant => "invariant",
+            Self::Field => "field",
         }
     }
 }
@@ -70,7 +74,7 @@ impl FromStr for MethodKind {
             .find(|k| k.name() == s)
             .ok_or_else(|| {
                 Error::Invalid(format!(
-                    "unknown method `{s}`: expected one of trr, sqp, rbf, vector, invariant"
+                    "unknown method `{s}`: expected one of trr, sqp, rbf, vector, invariant, field"
                 ))
             })
     }
@@ -182,6 +186,11 @@ pub enum Algorithm {
 
 named_enum!(Algorithm, "algorithm", [Algorithm::Auto => "auto", Algorithm::Trf => "trf", Algorithm::Lm => "lm"]);
 named_enum!(Start, "start", [Start::Trr => "trr", Start::Naive => "naive"]);
+named_enum!(FieldStage, "stage", [
+    FieldStage::Ellipsoid => "ellipsoid",
+    FieldStage::Aligned => "aligned",
+    FieldStage::Joint => "joint"
+]);
 named_enum!(RowWeights, "row weighting", [RowWeights::Unit => "unit", RowWeights::Noise => "noise"]);
 named_enum!(ConstraintsOn, "training set", [
     ConstraintsOn::Azimuth => "azimuth",
@@ -391,6 +400,68 @@ pub struct InvariantSpec {
     pub temperature: TemperatureOrder,
 }
 
+/// How far the reference-free calibration goes (`stage` of `method = "field"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FieldStage {
+    /// Ellipsoid fit per sensor and the rotation between them from the dip.
+    Ellipsoid,
+    /// As `ellipsoid`, plus the probe axis from the same-direction groups.
+    Aligned,
+    /// As `aligned`, then everything refined at once by TRR (the default).
+    #[default]
+    Joint,
+}
+
+impl From<FieldStage> for field::Stage {
+    fn from(s: FieldStage) -> Self {
+        match s {
+            FieldStage::Ellipsoid => Self::Ellipsoid,
+            FieldStage::Aligned => Self::Aligned,
+            FieldStage::Joint => Self::Joint,
+        }
+    }
+}
+
+fn default_group_tol_deg() -> f64 {
+    crate::field_method::DEFAULT_GROUP_TOL_DEG
+}
+
+/// Reference-free calibration settings (`method = "field"`): the stand's readings fitted
+/// without its reference angles (the `field` crate's calibration), its INC and AZ used only
+/// to group the positions that point the same way.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FieldSpec {
+    /// How far it goes.
+    #[serde(default)]
+    pub stage: FieldStage,
+    /// Use the site's dip instead of estimating it.
+    #[serde(default)]
+    pub known_dip: bool,
+    /// Positions whose reference directions agree within this angle form a group, degrees.
+    #[serde(default = "default_group_tol_deg")]
+    pub group_tol_deg: f64,
+    /// Tolerance of the joint refinement.
+    #[serde(default)]
+    pub tol: Option<f64>,
+    /// Evaluation budget of the joint refinement.
+    #[serde(default)]
+    pub max_nfev: Option<usize>,
+}
+
+impl Default for FieldSpec {
+    fn default() -> Self {
+        Self {
+            stage: FieldStage::Joint,
+            known_dip: false,
+            group_tol_deg: default_group_tol_deg(),
+            tol: None,
+            max_nfev: None,
+        }
+    }
+}
+
 /// A fully specified method: one variant per method, tagged by `method`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "method", rename_all = "lowercase")]
@@ -405,6 +476,8 @@ pub enum MethodSpec {
     Vector(VectorSpec),
     /// Angle-and-invariant calibration.
     Invariant(InvariantSpec),
+    /// Reference-free (field) calibration.
+    Field(FieldSpec),
 }
 
 fn default_objective() -> Objective {
@@ -593,6 +666,7 @@ impl MethodSpec {
             Self::Rbf(_) => MethodKind::Rbf,
             Self::Vector(_) => MethodKind::Vector,
             Self::Invariant(_) => MethodKind::Invariant,
+            Self::Field(_) => MethodKind::Field,
         }
     }
 
@@ -602,7 +676,7 @@ impl MethodSpec {
         match self {
             Self::Trr(s) => Some(s.objective),
             Self::Sqp(s) => Some(s.objective),
-            Self::Rbf(_) | Self::Vector(_) | Self::Invariant(_) => None,
+            Self::Rbf(_) | Self::Vector(_) | Self::Invariant(_) | Self::Field(_) => None,
         }
     }
 
@@ -613,6 +687,7 @@ impl MethodSpec {
             Self::Sqp(s) => Some(s.param),
             Self::Vector(s) => Some(s.param),
             Self::Invariant(s) => Some(s.param),
+            Self::Field(_) => Some(Parameterisation::Full),
             Self::Rbf(_) => None,
         }
     }
@@ -626,7 +701,7 @@ impl MethodSpec {
             Self::Trr(t) => known_gauges(t.objective, t.param, t.magnitude_weight > 0.0),
             Self::Sqp(q) => known_gauges(q.objective, q.param, q.magnitude_weight > 0.0),
             Self::Invariant(s) => known_gauges(Objective::Joint, s.param, true),
-            Self::Rbf(_) | Self::Vector(_) => None,
+            Self::Rbf(_) | Self::Vector(_) | Self::Field(_) => None,
         }
     }
 
@@ -642,6 +717,10 @@ impl MethodSpec {
 
     /// Training positions needed at the least (one per free parameter of a stage).
     pub fn min_positions(&self) -> usize {
+        if let Self::Field(_) = self {
+            // each sensor's ellipsoid has 9 parameters, one equation per reading
+            return 9;
+        }
         match (self.param(), self.objective()) {
             (Some(p), Some(Objective::Azimuth)) => 2 * p.n_sensor(),
             (Some(p), Some(_)) => p.n_sensor(),
@@ -664,6 +743,7 @@ impl MethodSpec {
             ),
             Self::Vector(s) => format!("vector {}", s.param),
             Self::Invariant(s) => format!("invariant {}", s.param),
+            Self::Field(s) => format!("field {}", s.stage.name()),
         }
     }
 
@@ -708,6 +788,16 @@ impl MethodSpec {
                 Ok(())
             }
             Self::Vector(_) => Ok(()),
+            Self::Field(s) => {
+                check_positive("group_tol_deg", s.group_tol_deg)?;
+                if let Some(t) = s.tol {
+                    check_positive("tol", t)?;
+                }
+                if s.max_nfev == Some(0) {
+                    return Err(Error::Invalid("max_nfev must be at least 1".into()));
+                }
+                Ok(())
+            }
             Self::Invariant(s) => {
                 if let Some(t) = s.tol {
                     check_positive("tol", t)?;
@@ -792,6 +882,15 @@ impl MethodSpec {
                     options: options.check()?,
                 }))
             }
+            Self::Field(s) => Ok(Box::new(crate::field_method::FieldMethod {
+                stage: s.stage,
+                known_dip: s.known_dip,
+                dip_deg: site.dip_deg,
+                b: site.b,
+                group_tol_deg: s.group_tol_deg,
+                tol: s.tol,
+                max_nfev: s.max_nfev,
+            })),
             Self::Vector(s) => Ok(Box::new(crate::vector::VectorMethod {
                 param: s.param,
                 field: model::EarthField::from_degrees(site.b, site.dip_deg),

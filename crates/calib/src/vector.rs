@@ -9,7 +9,7 @@ use crate::error::{Error, Result};
 use crate::method::{FitData, Method};
 use crate::report::{FitReport, SolverReport, Termination};
 use model::{
-    EarthField, Observation, Parameterisation, SensorErrors, SensorTemperature, TemperatureModel,
+    EarthField, Parameterisation, SensorErrors, SensorTemperature, TemperatureModel,
     TemperatureOrder,
 };
 use nalgebra::Vector3;
@@ -127,14 +127,7 @@ impl Method for VectorMethod {
 
     fn fit(&self, data: &FitData<'_>) -> Result<Fit> {
         let t0 = Instant::now();
-        // One position set: the two training sets together, once when they are the same.
-        let same = std::ptr::eq(data.tilt, data.azimuth)
-            || (data.tilt.len() == data.azimuth.len() && data.tilt == data.azimuth);
-        let obs: Vec<Observation> = if same {
-            data.tilt.to_vec()
-        } else {
-            data.tilt.iter().chain(data.azimuth).copied().collect()
-        };
+        let obs = data.positions();
         if obs.is_empty() {
             return Err(Error::MissingData {
                 objective: "vector".into(),

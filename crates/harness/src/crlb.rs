@@ -72,7 +72,11 @@ impl DataSet {
     pub fn of(spec: &calib::MethodSpec) -> DataSet {
         match spec {
             calib::MethodSpec::Vector(_) => return Self::Both,
-            calib::MethodSpec::Invariant(_) => return Self::BothToolfaceFree,
+            // the reference-free method sees even less (no INC and AZ): the toolface-free
+            // bound is the nearest one computed, and an optimistic one for it
+            calib::MethodSpec::Invariant(_) | calib::MethodSpec::Field(_) => {
+                return Self::BothToolfaceFree;
+            }
             _ => {}
         }
         match spec.objective() {

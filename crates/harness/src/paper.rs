@@ -65,7 +65,7 @@ pub fn reference(spec: &MethodSpec) -> Option<PaperRow> {
                 _ => None,
             }
         }
-        MethodSpec::Vector(_) | MethodSpec::Invariant(_) => None,
+        MethodSpec::Vector(_) | MethodSpec::Invariant(_) | MethodSpec::Field(_) => None,
         MethodSpec::Sqp(q) => {
             if q.param != Parameterisation::Symmetric {
                 return None;

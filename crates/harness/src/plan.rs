@@ -88,8 +88,9 @@ impl MethodPlan {
 #[cfg_attr(feature = "cli", derive(clap::Args))]
 pub struct MethodFlags {
     /// The method: trr (Method I, least squares), sqp (Method II, minimax), rbf, vector
-    /// (stand attitudes known, toolface recorded) or invariant (INC and AZ recorded, no
-    /// toolface: angles, magnitudes and dip, noise-weighted).
+    /// (stand attitudes known, toolface recorded), invariant (INC and AZ recorded, no
+    /// toolface: angles, magnitudes and dip, noise-weighted) or field (no references:
+    /// ellipsoid, alignment and joint refinement; also on a shots file).
     #[cfg_attr(feature = "cli", arg(long, default_value = "trr", value_parser = parse::<calib::MethodKind>))]
     pub method: Option<calib::MethodKind>,
     /// Label in tables.
@@ -161,6 +162,16 @@ pub struct MethodFlags {
     /// RBF OLS neuron budget.
     #[cfg_attr(feature = "cli", arg(long))]
     pub max_neurons: Option<usize>,
+    /// How far the field method goes: ellipsoid, aligned, joint (the default).
+    #[cfg_attr(feature = "cli", arg(long, value_parser = parse::<calib::FieldStage>))]
+    pub stage: Option<calib::FieldStage>,
+    /// Field method: use the site's dip (--dip-deg) instead of estimating it.
+    #[cfg_attr(feature = "cli", arg(long))]
+    pub known_dip: bool,
+    /// Field method on a stand: positions whose reference INC and AZ agree within this
+    /// angle form a same-direction group, degrees (default 0.05).
+    #[cfg_attr(feature = "cli", arg(long))]
+    pub group_tol_deg: Option<f64>,
 }
 
 /// A value parser over a library type's `FromStr` (no mirror enums in the binary).
@@ -222,6 +233,12 @@ impl MethodFlags {
             "max_neurons",
             self.max_neurons.map(|n| toml::Value::Integer(n as i64)),
         );
+        put("stage", s(self.stage.map(|x| x.name().into())));
+        put(
+            "known_dip",
+            self.known_dip.then_some(toml::Value::Boolean(true)),
+        );
+        put("group_tol_deg", self.group_tol_deg.map(toml::Value::Float));
         t
     }
 }

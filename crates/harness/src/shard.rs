@@ -370,6 +370,11 @@ pub fn default_fit_cost(spec: &MethodSpec) -> f64 {
         }
         // two passes of a joint-sized problem with five rows per position
         MethodSpec::Invariant(s) => 2.0 * trr(Joint) * param(s.param),
+        // two ellipsoid fits, then a joint-sized problem over 24 + parameters
+        MethodSpec::Field(s) => match s.stage {
+            calib::FieldStage::Joint => 2.0 * trr(Joint),
+            _ => 0.2,
+        },
         MethodSpec::Sqp(s) => {
             let start = if s.start_spec().is_some() {
                 trr(s.objective)

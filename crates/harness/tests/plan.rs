@@ -45,6 +45,19 @@ fn toml_and_flags_give_the_same_plan_for_every_method_and_objective() {
         plan_of(toml).unwrap().methods.remove(0),
         MethodPlan::from_flags(&flags).unwrap()
     );
+    let toml = "[[methods]]\nmethod = \"field\"\nstage = \"aligned\"\nknown_dip = true\ngroup_tol_deg = 0.5\nmax_nfev = 80\n";
+    let flags = MethodFlags {
+        method: Some(MethodKind::Field),
+        stage: Some(calib::FieldStage::Aligned),
+        known_dip: true,
+        group_tol_deg: Some(0.5),
+        max_nfev: Some(80),
+        ..MethodFlags::default()
+    };
+    assert_eq!(
+        plan_of(toml).unwrap().methods.remove(0),
+        MethodPlan::from_flags(&flags).unwrap()
+    );
     // the robust-loss scale is in degrees through both doors, with one default
     let t = plan_of("[[methods]]\nmethod = \"trr\"\nloss = \"soft-l1\"\n").unwrap();
     let calib::MethodSpec::Trr(s) = &t.methods[0].spec else {

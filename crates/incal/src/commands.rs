@@ -84,6 +84,10 @@ fn parse_set(s: &str) -> std::result::Result<Set, String> {
     }
 }
 
+fn parse_axis(s: &str) -> std::result::Result<model::BodyAxis, String> {
+    s.parse::<model::BodyAxis>().map_err(|e| e.to_string())
+}
+
 fn parse_role(s: &str) -> std::result::Result<Role, String> {
     match s {
         "train" => Ok(Role::Train),
@@ -145,9 +149,14 @@ pub struct CalibrateArgs {
     /// The method and its settings (the `[[methods]]` keys of an experiment file).
     #[command(flatten)]
     pub method: MethodFlags,
-    /// Stand CSV with the training positions (used for tilt and azimuth residuals).
+    /// Stand CSV with the training positions (used for tilt and azimuth residuals), or,
+    /// with `--method field`, a shots CSV (a `group` column, no references; then --axis).
     #[arg(long)]
     pub data: PathBuf,
+    /// The body axis a shots file's device points along (z, y or x): `--method field` on
+    /// a shots CSV only (a stand's probe axis is z).
+    #[arg(long, value_parser = parse_axis)]
+    pub axis: Option<model::BodyAxis>,
     /// A separate stand CSV for the azimuth residuals (default: --data).
     #[arg(long)]
     pub azimuth_data: Option<PathBuf>,
@@ -603,8 +612,52 @@ fn print_stats_row(out: &mut impl Write, name: &str, s: &calib::ErrorStats) -> s
     )
 }
 
+/// `incal calibrate --method field` on a shots file: the reference-free calibration of
+/// `incal calibrate-field`, with the same flags.
+fn calibrate_shots(a: &CalibrateArgs) -> Result<()> {
+    let f = &a.method;
+    if f.method != Some(calib::MethodKind::Field) {
+        bail!(
+            "{} is a shots file (a group column, no reference angles): only --method field calibrates without references (or use a stand CSV)",
+            a.data.display()
+        );
+    }
+    let Some(axis) = a.axis else {
+        bail!(
+            "{} is a shots file: give the body axis the device points along with --axis z|y|x",
+            a.data.display()
+        );
+    };
+    if f.group_tol_deg.is_some() || a.azimuth_data.is_some() {
+        bail!(
+            "--group-tol-deg and --azimuth-data apply to stand files; {} is a shots file (its groups are in its group column)",
+            a.data.display()
+        );
+    }
+    let args = crate::field_cmd::CalibrateFieldArgs {
+        field: crate::field_cmd::FieldFlags {
+            shots: a.data.clone(),
+            axis,
+            stage: f.stage.unwrap_or_default().into(),
+            nonlinear: field::NonLinear::Off,
+            dip_deg: f.known_dip.then_some(a.dip_deg),
+        },
+        out: a.out.clone(),
+    };
+    crate::field_cmd::calibrate_field(&args)
+}
+
 /// `incal calibrate`.
 pub fn calibrate(a: &CalibrateArgs) -> Result<()> {
+    if is_shots_file(&a.data) {
+        return calibrate_shots(a);
+    }
+    if a.axis.is_some() {
+        bail!(
+            "--axis applies to shots files; {} is a stand CSV, whose probe axis is z",
+            a.data.display()
+        );
+    }
     let mut inputs: Vec<&Path> = vec![&a.data];
     if let Some(p) = &a.azimuth_data {
         inputs.push(p);

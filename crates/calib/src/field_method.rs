@@ -1,0 +1,248 @@
+//! The reference-free (field) calibration on stand data: the `field` crate's ellipsoid fit,
+//! alignment and joint refinement, fitted to a stand's readings without its reference
+//! angles, and expressed as a sensor calibration of the probe frame so that it is judged
+//! like every other method (`method = "field"`).
+//!
+//! What the stand contributes is only which positions point the same way: positions whose
+//! reference directions (INC, AZ) agree within [`FieldMethod::group_tol_deg`] form a
+//! same-direction group (at least three; a stand that rolls the tool at fixed INC and AZ
+//! has them), every other position is a free shot. The readings' physics does the rest:
+//! constant field magnitudes, a constant angle between the fields, and one direction per
+//! group. With no groups (the paper's random stand) the probe axis is the z axis of the
+//! accelerometer's symmetric frame (the `field` crate's convention), which is the true one
+//! when the true `Kg` is symmetric.
+//!
+//! The result in the probe frame: the field calibration gives `g = K_g^-1 (G' - O_g)` and
+//! `m = K_m^-1 (M'' - O_m)` as unit vectors in the accelerometer's frame, with the pointing
+//! axis `p` in it. The rotation `R` that takes `p` to the probe z axis along the shortest
+//! arc gives `Kg = K_g R^T` and `Km = K_m R^T / B` (the model's magnetometer sees a field of
+//! magnitude B). The rotation about the probe axis (the toolface's zero) is not determined
+//! by reference-free data: the shortest arc keeps the accelerometer's own frame.
+
+use crate::calibration::{Calibration, Fit, SensorCalibration};
+use crate::error::{Error, Result};
+use crate::method::{FitData, Method, drop_near_vertical};
+use crate::report::{FitReport, SolverReport, Termination};
+use model::{BodyAxis, Observation, Parameterisation, SensorErrors, Shot};
+use nalgebra::{Matrix3, Rotation3, Vector3};
+use std::time::Instant;
+
+/// Default angle within which two stand positions' reference directions count as one
+/// target, degrees: a stand repeats a setting to about 0.01 deg, so 0.05 deg joins repeats
+/// and keeps any two distinct settings of a stand (steps of a degree or more) apart.
+pub const DEFAULT_GROUP_TOL_DEG: f64 = 0.05;
+
+/// The reference-free calibration as a [`Method`] on stand data.
+#[derive(Debug, Clone)]
+pub struct FieldMethod {
+    /// How far the calibration goes.
+    pub stage: crate::spec::FieldStage,
+    /// Use the site's dip (`true`) or estimate it (`false`, the reference-free default).
+    pub known_dip: bool,
+    /// The site's dip, degrees (used when `known_dip`).
+    pub dip_deg: f64,
+    /// The site's field magnitude B (the scale of `Km`).
+    pub b: f64,
+    /// Reference directions within this angle form one group, degrees.
+    pub group_tol_deg: f64,
+    /// Tolerance of the joint refinement (`None`: the `field` crate's default).
+    pub tol: Option<f64>,
+    /// Evaluation budget of the joint refinement (`None`: the `field` crate's default).
+    pub max_nfev: Option<usize>,
+}
+
+/// The unit reference direction of the probe axis of a position (x north, y east, z down).
+fn direction(o: &Observation) -> Vector3<f64> {
+    let (si, ci) = o.inc.sin_cos();
+    let (sa, ca) = o.az.sin_cos();
+    Vector3::new(si * ca, si * sa, ci)
+}
+
+/// The stand's positions as shots: positions whose reference directions agree within
+/// `tol_deg` form a group when there are at least three of them, the others are free.
+/// Groups are numbered in the order of their first position.
+pub fn stand_shots(obs: &[Observation], tol_deg: f64) -> Vec<Shot> {
+    let cos_tol = tol_deg.to_radians().cos();
+    let dirs: Vec<Vector3<f64>> = obs.iter().map(direction).collect();
+    // greedy clustering on the first member of each cluster: O(N x clusters)
+    let mut heads: Vec<usize> = Vec::new();
+    let mut cluster = Vec::with_capacity(obs.len());
+    for (i, d) in dirs.iter().enumerate() {
+        match heads.iter().position(|&h| dirs[h].dot(d) >= cos_tol) {
+            Some(k) => cluster.push(k),
+            None => {
+                cluster.push(heads.len());
+                heads.push(i);
+            }
+        }
+    }
+    let mut size = vec![0usize; heads.len()];
+    for &k in &cluster {
+        size[k] += 1;
+    }
+    // dense ids for the clusters big enough to be groups
+    let mut id = vec![None; heads.len()];
+    let mut next = 0u32;
+    for (k, &n) in size.iter().enumerate() {
+        if n >= 3 {
+            id[k] = Some(next);
+            next += 1;
+        }
+    }
+    obs.iter()
+        .zip(&cluster)
+        .map(|(o, &k)| Shot {
+            g: o.g,
+            m: o.m,
+            group: id[k],
+            temp_c: o.temp_c,
+        })
+        .collect()
+}
+
+/// The shortest-arc rotation that takes the unit vector `p` to the probe z axis.
+fn to_probe_axis(p: &Vector3<f64>) -> Matrix3<f64> {
+    Rotation3::rotation_between(p, &Vector3::z()).map_or_else(Matrix3::identity, |r| *r.matrix())
+}
+
+impl FieldMethod {
+    /// The reference-free default at a site of field magnitude `b` and dip `dip_deg`: the
+    /// joint stage, the dip estimated.
+    pub fn new(b: f64, dip_deg: f64) -> Self {
+        Self {
+            stage: crate::spec::FieldStage::Joint,
+            known_dip: false,
+            dip_deg,
+            b,
+            group_tol_deg: DEFAULT_GROUP_TOL_DEG,
+            tol: None,
+            max_nfev: None,
+        }
+    }
+
+    fn options(&self) -> field::Options {
+        let mut o = field::Options::default()
+            .stage(self.stage.into())
+            .dip_deg(self.known_dip.then_some(self.dip_deg));
+        if let Some(t) = self.tol {
+            o.tol = t;
+        }
+        if let Some(n) = self.max_nfev {
+            o.max_nfev = n;
+        }
+        o
+    }
+}
+
+impl Method for FieldMethod {
+    fn label(&self) -> String {
+        format!("field {}", self.stage.name())
+    }
+
+    fn fit(&self, data: &FitData<'_>) -> Result<Fit> {
+        let t0 = Instant::now();
+        let obs = data.positions();
+        let shots = stand_shots(&obs, self.group_tol_deg);
+        let groups = shots
+            .iter()
+            .filter_map(|s| s.group)
+            .max()
+            .map_or(0, |g| g as usize + 1);
+        let grouped = shots.iter().filter(|s| s.group.is_some()).count();
+        let opts = self.options();
+        let cal = field::calibrate(&shots, BodyAxis::Z, &opts)
+            .map_err(|e| Error::Field(e.to_string()))?;
+        let r = to_probe_axis(&cal.pointing_axis);
+        let acc = SensorErrors::new(cal.acc.k * r.transpose(), cal.acc.o);
+        let mag = SensorErrors::new(cal.mag.k * r.transpose() / self.b, cal.mag.o);
+        let calibration = Calibration::Sensor(SensorCalibration {
+            parameterisation: Parameterisation::Full,
+            acc,
+            mag: Some(mag),
+            temperature: None,
+        });
+        let (az, _) = drop_near_vertical(data.azimuth);
+        let ev = calibration.evaluate(data.tilt, &az)?;
+        let mut stages = Vec::new();
+        let time_s = t0.elapsed().as_secs_f64();
+        match &cal.solve {
+            Some(s) => stages.push(SolverReport {
+                stage: "joint refinement (magnitudes, dip, groups)".into(),
+                solver: "trr".into(),
+                iterations: s.iterations,
+                nfev: s.nfev,
+                njev: s.iterations,
+                initial_cost: s.initial_cost,
+                final_cost: s.cost,
+                optimality: s.optimality,
+                status: s.status.to_string(),
+                termination: (&s.status).into(),
+                success: s.converged,
+                time_s,
+            }),
+            None => stages.push(SolverReport {
+                stage: self.stage.name().into(),
+                solver: "ellipsoid fit (closed form)".into(),
+                iterations: 0,
+                nfev: 1,
+                njev: 0,
+                initial_cost: 0.0,
+                final_cost: 0.0,
+                optimality: 0.0,
+                status: format!("solved in closed form from {} positions", obs.len()),
+                termination: Termination::Solved,
+                success: true,
+                time_s,
+            }),
+        }
+        let mut warnings = vec![format!(
+            "reference-free: the stand's INC and AZ only grouped its positions ({groups} \
+             same-direction group(s) of {grouped} positions, {} free); the toolface's zero \
+             is the accelerometer frame's (not determined without references)",
+            shots.len() - grouped
+        )];
+        if groups == 0 {
+            warnings.push(
+                "no same-direction groups: the probe axis is the z axis of the accelerometer's \
+                 symmetric frame (right when the true Kg is symmetric)"
+                    .into(),
+            );
+        }
+        warnings.push(format!(
+            "dip {} {:.4} deg; probe axis {:.4} deg from the accelerometer's z axis",
+            if self.known_dip { "given" } else { "estimated" },
+            cal.dip_deg,
+            cal.axis_misalignment_deg()
+        ));
+        let full = Parameterisation::Full;
+        let mut parameters = Vec::with_capacity(2 * full.n_sensor() + 1);
+        for (k, o, s) in [("Kg", "Og", &acc), ("Km", "Om", &mag)] {
+            let values = full.pack(s)?;
+            parameters.extend(full.sensor_names(k, o).into_iter().zip(values));
+        }
+        parameters.push(("dip_deg".into(), cal.dip_deg));
+        Ok(Fit {
+            calibration,
+            report: FitReport {
+                method: "field".into(),
+                objective: "reference-free".into(),
+                parameterisation: Parameterisation::Full.name().into(),
+                start: format!(
+                    "ellipsoid fit per sensor, the rotation between the sensors from the dip{}",
+                    if groups > 0 && self.stage != crate::spec::FieldStage::Ellipsoid {
+                        ", the probe axis from the groups"
+                    } else {
+                        ""
+                    }
+                ),
+                stages,
+                parameters,
+                identifiability: None,
+                train_inclination: ev.inclination,
+                train_azimuth: ev.azimuth,
+                equioscillation: None,
+                warnings,
+            },
+        })
+    }
+}
