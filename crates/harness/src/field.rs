@@ -36,7 +36,7 @@ use crate::table::Table;
 use calib::{Calibration, FitData, MethodSpec, Objective, Site, TrrSpec};
 use field::{NonLinear, Options, Stage};
 use formats::atomic;
-use model::{Observation, Parameterisation, SensorErrors, Shot};
+use model::{Observation, Parameterisation, SensorErrors, Shot, TemperatureOrder};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use serde::Deserialize;
@@ -52,6 +52,8 @@ pub struct FieldMethod {
     pub stage: Stage,
     /// Optional non-linear terms (joint stage only).
     pub nonlinear: NonLinear,
+    /// Temperature terms (joint stage only; the shots need temperatures).
+    pub temperature: TemperatureOrder,
 }
 
 impl FieldMethod {
@@ -60,11 +62,15 @@ impl FieldMethod {
         Options::default()
             .stage(self.stage)
             .nonlinear(self.nonlinear)
+            .temperature(self.temperature)
     }
 
-    /// The first joint, linear method is the one the others are compared with.
+    /// The first joint, linear method without temperature terms is the one the others are
+    /// compared with.
     fn is_plain_joint(&self) -> bool {
-        self.stage == Stage::Joint && self.nonlinear == NonLinear::Off
+        self.stage == Stage::Joint
+            && self.nonlinear == NonLinear::Off
+            && self.temperature == TemperatureOrder::None
     }
 }
 
@@ -121,6 +127,9 @@ struct MethodDoc {
     stage: String,
     #[serde(default)]
     nonlinear: Option<String>,
+    /// `none` (default), `linear` or `quadratic`, as the stand methods' key.
+    #[serde(default)]
+    temperature: TemperatureOrder,
 }
 
 fn default_stage() -> String {
@@ -258,10 +267,19 @@ impl FieldPlan {
                     "{at}: non-linear terms are fitted in the joint refinement only: set stage = \"joint\" or nonlinear = \"off\""
                 )));
             }
-            let label = m.label.clone().unwrap_or_else(|| match nonlinear {
+            let temperature = m.temperature;
+            if temperature.is_some() && stage != Stage::Joint {
+                return Err(invalid(format!(
+                    "{at}: temperature terms are fitted in the joint refinement only: set stage = \"joint\" or temperature = \"none\""
+                )));
+            }
+            let mut label = m.label.clone().unwrap_or_else(|| match nonlinear {
                 NonLinear::Off => stage_name(stage).to_string(),
                 n => format!("{} + non-linear {}", stage_name(stage), nonlinear_name(n)),
             });
+            if m.label.is_none() && temperature.is_some() {
+                label = format!("{label}, temperature {temperature}");
+            }
             if let Some(j) = methods.iter().position(|o| o.label == label) {
                 return Err(invalid(format!(
                     "{at}: label `{label}` is also the label of methods[{j}]: labels must be unique"
@@ -271,6 +289,7 @@ impl FieldPlan {
                 label,
                 stage,
                 nonlinear,
+                temperature,
             });
         }
         let cells = cells(&doc.scenario, &doc.shots, doc.sweep.as_ref()).map_err(&invalid)?;
@@ -282,6 +301,14 @@ impl FieldPlan {
                 .validate()
                 .map_err(|e| invalid(format!("{}: {e}", c.describe())))?;
             check_layout(&c.shots).map_err(|e| invalid(format!("{}: {e}", c.describe())))?;
+            if c.scenario.temperature.is_none()
+                && let Some(i) = methods.iter().position(|m| m.temperature.is_some())
+            {
+                return Err(invalid(format!(
+                    "{}: methods[{i}] fits temperature terms, but the shots have no temperatures: add a [scenario.temperature] table (range_c, reference_c, drift)",
+                    c.describe()
+                )));
+            }
         }
         Ok(Self {
             name: doc.name,
@@ -535,6 +562,34 @@ pub fn fixed_loo(
             field::World::new(&g, &m).map(|w| w.coords(pointing))
         })
         .collect::<Option<Vec<_>>>()?;
+    loo_of_directions(shots, &w)
+}
+
+/// [`fixed_loo`] of the device's true calibration at each shot's own sensor temperature
+/// (the noise floor of a drifting device): the true body vectors plus the shot's noise
+/// seen through the true `K0^-1` (`K(T)^-1` differs from it by the scale drift, at most a
+/// few percent of the noise), the earth field with the axial interference the
+/// magnetometer sees. Without drift this equals [`fixed_loo`] of the true `(K, O)`.
+pub fn floor_loo(s: &Shots, axial: f64) -> Option<[f64; 3]> {
+    let ai = s.errors.acc.k.try_inverse()?;
+    let mi = s.errors.mag.k.try_inverse()?;
+    let a = s.pointing_axis.unit();
+    let w: Vec<Vector3<f64>> = s
+        .shots
+        .iter()
+        .zip(&s.truth)
+        .map(|(sh, t)| {
+            let g = t.g + ai * (sh.g - t.g_clean);
+            let m = t.m + a * axial + mi * (sh.m - t.m_clean);
+            field::World::new(&g, &m).map(|w| w.coords(&s.pointing))
+        })
+        .collect::<Option<Vec<_>>>()?;
+    loo_of_directions(&s.shots, &w)
+}
+
+/// Each grouped shot's world direction `w[i]` against the mean of the rest of its group:
+/// (mean, rms, max) of the angles, degrees.
+fn loo_of_directions(shots: &[Shot], w: &[Vector3<f64>]) -> Option<[f64; 3]> {
     let mut errs = Vec::new();
     for (i, s) in shots.iter().enumerate() {
         let Some(k) = s.group else { continue };
@@ -753,16 +808,19 @@ pub fn run(plan: &FieldPlan) -> Result<FieldRun> {
                 .map(|(i, m)| field_record(base(i), m, &shots))
                 .collect();
             let k = plan.methods.len();
-            out.push(fixed_record(
-                base(k),
+            // With a temperature drift the true calibration differs per shot: the floor
+            // takes each shot's own (drifted) truth.
+            let floor = if cell.scenario.temperature.is_some() {
+                floor_loo(&shots, cell.scenario.interference.map_or(0.0, |i| i.axial))
+            } else {
                 fixed_loo(
                     &shots.shots,
                     &shots.errors.acc,
                     &shots.errors.mag,
                     &shots.pointing,
-                ),
-                "noise floor",
-            ));
+                )
+            };
+            out.push(fixed_record(base(k), floor, "noise floor"));
             if plan.stand {
                 for (s, method) in stand_methods[c].iter().enumerate() {
                     let (named_row, true_row) = (k + 1 + 2 * s, k + 2 + 2 * s);
@@ -1372,4 +1430,34 @@ fn figures(plan: &FieldPlan, summary: &[RowSummary], out: &Path) -> Result<Vec<S
         }
     }
     Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The drifting device's floor equals the fixed true calibration's when nothing
+    /// drifts (the same noise seen through the same `K^-1`): 1e-9 deg is rounding of
+    /// angles of ~0.1 deg computed two ways.
+    #[test]
+    fn floor_without_drift_is_the_true_calibration() {
+        let sc = Scenario {
+            temperature: Some(simulator::Temperature {
+                range_c: [20.0, 150.0],
+                reference_c: 20.0,
+                ..Default::default()
+            }),
+            interference: Some(simulator::Interference { axial: 0.01 }),
+            ..Scenario::field_mems()
+        };
+        let sim = Simulator::new(&sc).unwrap();
+        for seed in 0..4 {
+            let s = sim.shots(&ShotsPattern::field_mems(), seed).unwrap();
+            let a = floor_loo(&s, 0.01).unwrap();
+            let b = fixed_loo(&s.shots, &s.errors.acc, &s.errors.mag, &s.pointing).unwrap();
+            for (x, y) in a.iter().zip(&b) {
+                assert!((x - y).abs() < 1e-9, "{a:?} vs {b:?}");
+            }
+        }
+    }
 }
