@@ -55,7 +55,9 @@ fn angles_match_the_model_crate() {
             };
             let (gb, mb) = (from_probe(&gp), from_probe(&mp));
             assert!((to_probe(axis, &gb) - gp).norm() < 1e-15);
-            let p = cal.pointing(&t.acc.apply(&gb), &t.mag.apply(&mb), None).unwrap();
+            let p = cal
+                .pointing(&t.acc.apply(&gb), &t.mag.apply(&mb), None)
+                .unwrap();
             // Noiseless recovery: 1e-6 deg (the solver's tolerance propagated).
             assert!((p.inc_deg - inc).abs() < 1e-6, "{axis}: {p:?} vs {inc}");
             assert!(
@@ -74,6 +76,9 @@ fn angles_match_the_model_crate() {
         // angles() returns one record per shot in input order.
         let all = cal.angles(&shots).unwrap();
         assert_eq!(all.len(), shots.len());
-        assert_eq!(all[3], cal.pointing(&shots[3].g, &shots[3].m, None).unwrap());
+        assert_eq!(
+            all[3],
+            cal.pointing(&shots[3].g, &shots[3].m, None).unwrap()
+        );
     }
 }
