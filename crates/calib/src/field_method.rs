@@ -150,7 +150,7 @@ impl Method for FieldMethod {
             .map_or(0, |g| g as usize + 1);
         let grouped = shots.iter().filter(|s| s.group.is_some()).count();
         let opts = self.options();
-        let cal = field::calibrate(&shots, BodyAxis::Z, &opts)
+        let cal = field::calibrate_ungrouped(&shots, BodyAxis::Z, &opts)
             .map_err(|e| Error::Field(e.to_string()))?;
         let r = to_probe_axis(&cal.pointing_axis);
         let acc = SensorErrors::new(cal.acc.k * r.transpose(), cal.acc.o);

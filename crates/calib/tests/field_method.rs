@@ -135,37 +135,51 @@ fn noiseless_stand_angles_are_exact_at_every_stage() {
     }
 }
 
-/// On the paper's noisy stand (random attitudes, no repeated directions) the ellipsoid stage
-/// works without groups, and its clean-test errors are of the order of the stand methods'
-/// (the angle-and-invariant method, which also has INC and AZ, reaches about 0.006 deg
-/// inclination / 0.015 deg azimuth here): below 0.05 deg and 0.1 deg in the mean over 20
-/// trials, an order of magnitude under the raw sensors' errors.
+/// On the paper's noisy stand (random attitudes, no repeated directions) every stage works
+/// without groups. Clean-test mean errors over 20 trials: the ellipsoid stage (an algebraic
+/// fit, not a maximum-likelihood one) within 0.05 deg inclination and 0.1 deg azimuth;
+/// the joint refinement (maximum likelihood on the magnitudes and the dip) better in both
+/// by more than 15 % (measured 0.0085 / 0.026 deg against 0.0064 / 0.020: 1.34 and 1.27
+/// times); for scale, the angle-and-invariant method, which also
+/// has INC and AZ, reaches about 0.006 / 0.015 deg on this stand.
 #[test]
-fn paper_stand_ellipsoid_stage_is_accurate_without_references() {
+fn paper_stand_is_calibrated_without_references() {
     let sim = Simulator::new(&Scenario::paper()).unwrap();
-    let m = spec(FieldStage::Ellipsoid).build(&site()).unwrap();
-    let (mut inc, mut az) = (0.0, 0.0);
-    let n = 20;
-    for t in 0..n {
-        let trial = sim.trial(derive_seed(11, &[t]));
-        let tilt = trial.train_tilt.observations();
-        let azim = trial.train_azimuth.observations();
-        let fit = m
-            .fit(&FitData {
-                tilt: &tilt,
-                azimuth: &azim,
-            })
-            .unwrap();
-        let ev = fit
-            .calibration
-            .evaluate(
-                &trial.test_tilt_clean.observations(),
-                &trial.test_azimuth_clean.observations(),
-            )
-            .unwrap();
-        inc += ev.inclination.unwrap().mean / n as f64;
-        az += ev.azimuth.unwrap().mean / n as f64;
+    let mut mean = Vec::new();
+    for stage in [FieldStage::Ellipsoid, FieldStage::Joint] {
+        let m = spec(stage).build(&site()).unwrap();
+        let (mut inc, mut az) = (0.0, 0.0);
+        let n = 20;
+        for t in 0..n {
+            let trial = sim.trial(derive_seed(11, &[t]));
+            let tilt = trial.train_tilt.observations();
+            let azim = trial.train_azimuth.observations();
+            let fit = m
+                .fit(&FitData {
+                    tilt: &tilt,
+                    azimuth: &azim,
+                })
+                .unwrap();
+            assert!(fit.report.success(), "{stage:?}: {:?}", fit.report.stages);
+            let ev = fit
+                .calibration
+                .evaluate(
+                    &trial.test_tilt_clean.observations(),
+                    &trial.test_azimuth_clean.observations(),
+                )
+                .unwrap();
+            inc += ev.inclination.unwrap().mean / n as f64;
+            az += ev.azimuth.unwrap().mean / n as f64;
+        }
+        eprintln!("paper stand, {stage:?} stage, clean test: inc {inc:.5}, az {az:.5} deg");
+        mean.push((inc, az));
     }
-    eprintln!("paper stand, ellipsoid stage, clean test: inc {inc:.5}, az {az:.5} deg");
-    assert!(inc < 0.05 && az < 0.1, "inc {inc}, az {az}");
+    let [(ei, ea), (ji, ja)] = mean[..] else {
+        unreachable!()
+    };
+    assert!(ei < 0.05 && ea < 0.1, "ellipsoid: inc {ei}, az {ea}");
+    assert!(
+        1.15 * ji < ei && 1.15 * ja < ea,
+        "joint {ji} {ja} vs ellipsoid {ei} {ea}"
+    );
 }

@@ -340,6 +340,32 @@ pub fn calibrate(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<Field
     calibrate_prepared(&prep, axis, opts, order)
 }
 
+/// As [`calibrate`], for shots that may have no same-direction groups, e.g. the positions
+/// of a calibration stand that never repeats a direction. Groups present are used as by
+/// [`calibrate`]; without any, the pointing axis is the named axis of the accelerometer's
+/// symmetric frame at every stage (its two tilts have no information: the joint refinement
+/// leaves them at their start, and the identifiability report names them), and the joint
+/// refinement fits the magnitudes and the dip alone. Non-linear terms chosen by
+/// leave-one-out need groups (the choice is scored on them).
+pub fn calibrate_ungrouped(
+    shots: &[Shot],
+    axis: BodyAxis,
+    opts: &Options,
+) -> Result<FieldCalibration> {
+    if shots.iter().any(|s| s.group.is_some()) {
+        return calibrate(shots, axis, opts);
+    }
+    opts.check()?;
+    let order = match opts.nonlinear {
+        NonLinear::Off => 0,
+        NonLinear::Order(k) => k,
+        NonLinear::Auto { .. } => return Err(Error::NoGroups { shots: shots.len() }),
+    };
+    let prep = prepare(shots, false)?;
+    let order = if opts.stage == Stage::Joint { order } else { 0 };
+    calibrate_prepared(&prep, axis, opts, order)
+}
+
 pub(crate) fn calibrate_prepared(
     prep: &Prepared,
     axis: BodyAxis,

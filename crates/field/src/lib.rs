@@ -11,7 +11,7 @@ mod joint;
 
 pub use calibration::{
     FieldCalibration, GroupDirection, MIN_FIELD_ANGLE_DEG, NonLinear, Options, SolveSummary, Stage,
-    Start, calibrate, refine_from,
+    Start, calibrate, calibrate_ungrouped, refine_from,
 };
 pub use error::{Error, Result};
 pub use evaluate::{
