@@ -1436,6 +1436,44 @@ fn figures(plan: &FieldPlan, summary: &[RowSummary], out: &Path) -> Result<Vec<S
 mod tests {
     use super::*;
 
+    /// The temperature experiment parses, and a short run of it fits both methods.
+    #[test]
+    fn temperature_experiment_runs() {
+        let path =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/field_temperature.toml");
+        let mut plan = FieldPlan::load(&path).unwrap();
+        assert_eq!(plan.cells.len(), 2);
+        assert_eq!(plan.methods[0].temperature, TemperatureOrder::None);
+        assert_eq!(plan.methods[1].temperature, TemperatureOrder::Linear);
+        assert!(plan.methods[0].is_plain_joint() && !plan.methods[1].is_plain_joint());
+        plan.trials = 2;
+        let run = run(&plan).unwrap();
+        for r in &run.records {
+            assert_eq!(r.outcome, crate::record::Outcome::Ok, "{r:?}");
+        }
+    }
+
+    #[test]
+    fn temperature_key_errors() {
+        let base = "name = \"t\"\n[[methods]]\nstage = \"joint\"\ntemperature = \"linear\"\n";
+        let e = FieldPlan::from_toml(base, "t.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("the shots have no temperatures"), "{e}");
+        let with_t =
+            format!("{base}[scenario.temperature]\nrange_c = [20.0, 150.0]\nreference_c = 20.0\n");
+        let plan = FieldPlan::from_toml(&with_t, "t.toml").unwrap();
+        assert_eq!(plan.methods[0].label, "joint, temperature linear");
+        let e = FieldPlan::from_toml(&with_t.replace("\"joint\"", "\"aligned\""), "t.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("joint refinement only"), "{e}");
+        let e = FieldPlan::from_toml(&with_t.replace("\"linear\"", "\"cubic\""), "t.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("cubic"), "{e}");
+    }
+
     /// The drifting device's floor equals the fixed true calibration's when nothing
     /// drifts (the same noise seen through the same `K^-1`): 1e-9 deg is rounding of
     /// angles of ~0.1 deg computed two ways.
