@@ -167,7 +167,11 @@ impl Method for FieldMethod {
         let time_s = t0.elapsed().as_secs_f64();
         match &cal.solve {
             Some(s) => stages.push(SolverReport {
-                stage: "joint refinement (magnitudes, dip, groups)".into(),
+                stage: if groups > 0 {
+                    "joint refinement (magnitudes, dip, groups)".into()
+                } else {
+                    "joint refinement (magnitudes, dip)".into()
+                },
                 solver: "trr".into(),
                 iterations: s.iterations,
                 nfev: s.nfev,

@@ -710,6 +710,13 @@ impl MethodSpec {
         self.objective().is_none_or(Objective::has_mag)
     }
 
+    /// Whether its fit uses the reference azimuths of the azimuth set (so a near-vertical
+    /// position there, whose azimuth is ill-defined, must be refused or dropped): the
+    /// vector and reference-free methods fit readings and take any position.
+    pub fn fits_reference_azimuths(&self) -> bool {
+        self.has_azimuth() && !matches!(self, Self::Vector(_) | Self::Field(_))
+    }
+
     /// Whether it needs the recorded toolface of every training position.
     pub fn needs_toolface(&self) -> bool {
         matches!(self, Self::Vector(_))

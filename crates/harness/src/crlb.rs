@@ -68,7 +68,9 @@ impl DataSet {
 
     /// The training data a method fits: tilt-only objectives the tilt set, azimuth-only and
     /// RBF (trained on the azimuth set) the azimuth set, joint, two-stage and the vector
-    /// calibration both, the angle-and-invariant calibration both with the toolface free.
+    /// calibration both, the angle-and-invariant calibration both with the toolface free, and
+    /// the reference-free calibration against that bound too (it assumes more than that
+    /// method has: INC and AZ).
     pub fn of(spec: &calib::MethodSpec) -> DataSet {
         match spec {
             calib::MethodSpec::Vector(_) => return Self::Both,

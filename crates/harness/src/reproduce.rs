@@ -39,6 +39,7 @@ fn bound_section(
 averaged over the first 200 of the same simulated stands as the methods). \
 Efficiency = bound / the method's mean error (mean over the converged trials) on its own data set: tilt-only methods against the tilt set, azimuth-only and RBF \
 against the azimuth set, joint, two-stage and vector calibration against both, the angle-and-invariant calibration against both with the toolface free; 1 = efficient. \
+The reference-free (field) calibration uses no reference angle at all: it is shown against the toolface-free bound, the nearest one computed, which assumes INC and AZ known, so its efficiency measures what those references are worth. \
 In brackets: the 95% percentile-bootstrap interval of the efficiency over the trials (of their mean error; 2,000 resamples, fixed seed).\n\n",
     );
     let mut t = Table::new(&[
