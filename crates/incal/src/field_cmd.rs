@@ -4,8 +4,9 @@
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use field::{FieldCalibration, NamedJacobian, NonLinear, Options, Stage};
+use formats::params::temperature::{Temperature as FileTemperature, TemperatureV2};
 use harness::field::{self as hf, FieldPlan};
-use model::{BodyAxis, Shot};
+use model::{BodyAxis, SensorTemperature, Shot, TemperatureModel, TemperatureOrder};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 use std::io::Write;
@@ -21,6 +22,23 @@ pub const NULL_REL: f64 = 1e-9;
 
 fn parse_axis(s: &str) -> std::result::Result<BodyAxis, String> {
     s.parse::<BodyAxis>().map_err(|e| e.to_string())
+}
+
+fn parse_temperature(s: &str) -> std::result::Result<TemperatureOrder, String> {
+    s.parse::<TemperatureOrder>().map_err(|e| e.to_string())
+}
+
+/// The temperature terms of a field calibration.
+#[derive(Args, Debug, Clone, Default)]
+pub struct TemperatureFlags {
+    /// Temperature terms of each sensor, fitted in the joint refinement: none, linear
+    /// (per axis a scale and an offset slope) or quadratic (and their curvatures). Every
+    /// shot needs its temp_c.
+    #[arg(long = "temperature", default_value = "none", value_parser = parse_temperature)]
+    pub order: TemperatureOrder,
+    /// The reference temperature T0 of the terms, degC (default: the mean of the shots').
+    #[arg(long = "t0-c", allow_negative_numbers = true)]
+    pub t0_c: Option<f64>,
 }
 
 /// Arguments of `incal simulate-shots`.
@@ -59,6 +77,9 @@ pub struct FieldFlags {
     /// The dip, degrees, when known (default: estimated).
     #[arg(long, allow_negative_numbers = true)]
     pub dip_deg: Option<f64>,
+    /// Temperature terms.
+    #[command(flatten)]
+    pub temperature: TemperatureFlags,
 }
 
 impl FieldFlags {
@@ -69,9 +90,23 @@ impl FieldFlags {
                 hf::nonlinear_name(self.nonlinear)
             );
         }
+        let t = &self.temperature;
+        if t.order.is_some() && self.stage != Stage::Joint {
+            bail!(
+                "--temperature {} needs --stage joint (temperature terms are fitted in the joint refinement)",
+                t.order
+            );
+        }
+        if t.t0_c.is_some() && !t.order.is_some() {
+            bail!(
+                "--t0-c is the reference of temperature terms: give --temperature linear|quadratic too"
+            );
+        }
         let mut o = Options::default()
             .stage(self.stage)
-            .nonlinear(self.nonlinear);
+            .nonlinear(self.nonlinear)
+            .temperature(t.order)
+            .t0_c(t.t0_c);
         o.dip_deg = self.dip_deg;
         Ok(o)
     }
@@ -208,9 +243,17 @@ impl SensorJson {
         Matrix3::from_row_slice(&self.k_row_major)
     }
 
-    /// `h(K^-1 (v - O))` with the odd polynomial per axis.
-    fn correct(&self, ki: &Matrix3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
-        let x = ki * (v - Vector3::from(self.o));
+    /// `h(D^-1 K^-1 (v - O - O1 dT - O2 dT^2))` with the odd polynomial per axis,
+    /// `D = I + S1 dT + S2 dT^2` (all zero without temperature terms).
+    fn correct(
+        &self,
+        ki: &Matrix3<f64>,
+        v: &Vector3<f64>,
+        t: &SensorTemperature,
+        dt: f64,
+    ) -> Vector3<f64> {
+        let x = (ki * (v - Vector3::from(self.o) - t.offset_change(dt)))
+            .component_div(&t.scale_factors(dt));
         let mut y = x;
         for j in 0..3 {
             let x2 = x[j] * x[j];
@@ -320,6 +363,13 @@ pub struct FieldParams {
     /// The groups' directions.
     #[serde(default)]
     pub groups: Vec<serde_json::Value>,
+    /// The temperature terms (absent without): `t0_c` (degC; `acc` and `mag` hold at it)
+    /// and per sensor `k1_per_c` (relative scale change, 1/degC), `o1_per_c` (raw units
+    /// per degC) and, quadratic, `k2_per_c2`, `o2_per_c2` (per degC^2), with
+    /// `K(T) = K (I + diag(k1 dT + k2 dT^2))`, `O(T) = O + o1 dT + o2 dT^2`, `dT = T - t0_c`:
+    /// the stand parameter files' `calibration.temperature` object.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub temperature: Option<TemperatureV2>,
     /// The joint refinement's summary (null for the earlier stages).
     #[serde(default)]
     pub solve: Option<serde_json::Value>,
@@ -349,9 +399,44 @@ fn params_of(cal: &FieldCalibration, dip_known: bool) -> Result<FieldParams> {
             .iter()
             .map(serde_json::to_value)
             .collect::<std::result::Result<_, _>>()?,
+        temperature: cal
+            .temperature
+            .as_ref()
+            .map(|t| TemperatureV2::from(&FileTemperature::from_model(t, true))),
         solve: cal.solve.as_ref().map(serde_json::to_value).transpose()?,
         evaluation: None,
     })
+}
+
+/// `linear terms, T0 = 84.6 degC (mean of the shots)` and the coefficients, for the text
+/// outputs.
+fn temperature_text(t: &TemperatureModel, t0_given: bool) -> String {
+    let v = |x: &Vector3<f64>| format!("[{:+.3e}, {:+.3e}, {:+.3e}]", x.x, x.y, x.z);
+    let mut o = format!(
+        "temperature: {} terms, T0 = {:.2} degC ({})\n",
+        t.order,
+        t.t0_c,
+        if t0_given {
+            "given"
+        } else {
+            "mean of the shots"
+        }
+    );
+    for (name, c) in [("acc", &t.coefficients.acc), ("mag", &t.coefficients.mag)] {
+        o += &format!(
+            "  {name}: scale s1 {} 1/degC, offset o1 {} raw/degC\n",
+            v(&c.s1),
+            v(&c.o1)
+        );
+        if t.order == TemperatureOrder::Quadratic {
+            o += &format!(
+                "  {name}: scale s2 {} 1/degC^2, offset o2 {} raw/degC^2\n",
+                v(&c.s2),
+                v(&c.o2)
+            );
+        }
+    }
+    o
 }
 
 /// `incal calibrate-field`.
@@ -435,6 +520,9 @@ pub fn calibrate_field(a: &CalibrateFieldArgs) -> Result<()> {
         f.axis,
         cal.inter_sensor_rotation().1
     );
+    if let Some(t) = &cal.temperature {
+        o += &temperature_text(t, f.temperature.t0_c.is_some());
+    }
     o += &format!(
         "uniformity: magnitude {:.2e} (mean ||g|-1| + ||m|-1|), dip std {:.4} deg\n",
         ev.magnitude_uniformity, ev.dip_std_deg
@@ -511,6 +599,8 @@ pub fn loo(a: &LooArgs) -> Result<()> {
             "axis": f.axis.to_string(),
             "stage": hf::stage_name(f.stage),
             "order": l.order,
+            "temperature": f.temperature.order.name(),
+            "t0_c": cal.temperature.as_ref().map(|t| t.t0_c),
             "loo_mean_deg": l.accuracy_deg,
             "loo_rms_deg": l.rms_deg,
             "loo_max_deg": l.max_deg,
@@ -535,7 +625,12 @@ pub fn loo(a: &LooArgs) -> Result<()> {
         } else {
             String::new()
         }
-    );
+    ) + &cal.temperature.as_ref().map_or(String::new(), |t| {
+        format!(
+            "  refitted with {} temperature terms at T0 = {:.2} degC\n",
+            t.order, t.t0_c
+        )
+    });
     o += &format!(
         "  accuracy: mean {:.4} deg, rms {:.4} deg, max {:.4} deg\n",
         l.accuracy_deg, l.rms_deg, l.max_deg
@@ -564,6 +659,7 @@ pub struct Pointer {
     p: Vector3<f64>,
     acc: (SensorJson, Matrix3<f64>),
     mag: (SensorJson, Matrix3<f64>),
+    temperature: Option<TemperatureModel>,
 }
 
 impl Pointer {
@@ -585,18 +681,46 @@ impl Pointer {
         if !(pv.norm() > 0.5 && pv.norm() < 2.0) {
             bail!("pointing_axis {:?} is not a unit vector", p.pointing_axis);
         }
+        let temperature = p
+            .temperature
+            .as_ref()
+            .map(|t| {
+                FileTemperature::try_from(t)
+                    .map(|t| t.to_model())
+                    .map_err(|e| anyhow::anyhow!("temperature: {e}"))
+            })
+            .transpose()?;
         Ok(Self {
             axis,
             p: pv.normalize(),
             acc: (p.acc.clone(), inv(&p.acc, "acc")?),
             mag: (p.mag.clone(), inv(&p.mag, "mag")?),
+            temperature,
         })
     }
 
-    /// Inclination, azimuth and toolface of the pointing axis for shot `i`.
+    /// Inclination, azimuth and toolface of the pointing axis for shot `i` (at its
+    /// `temp_c` when the parameters have temperature terms).
     pub fn pointing(&self, i: usize, s: &Shot) -> Result<field::Pointing> {
-        let g = self.acc.0.correct(&self.acc.1, &s.g);
-        let m = self.mag.0.correct(&self.mag.1, &s.m);
+        let zero = SensorTemperature::default();
+        let (tg, tm, dt) = match &self.temperature {
+            None => (&zero, &zero, 0.0),
+            Some(t) => {
+                let dt = match s.temp_c {
+                    Some(x) if x.is_finite() => x - t.t0_c,
+                    Some(x) => bail!("row {}: temperature {x} degC is not finite", i + 1),
+                    None => bail!(
+                        "row {}: no temperature (temp_c), but the parameters have {} temperature terms (T0 = {} degC): every shot needs its temperature",
+                        i + 1,
+                        t.order,
+                        t.t0_c
+                    ),
+                };
+                (&t.coefficients.acc, &t.coefficients.mag, dt)
+            }
+        };
+        let g = self.acc.0.correct(&self.acc.1, &s.g, tg, dt);
+        let m = self.mag.0.correct(&self.mag.1, &s.m, tm, dt);
         let w = field::World::new(&g, &m).with_context(|| {
             format!(
                 "row {}: calibrated gravity and field are parallel (no heading)",
@@ -696,4 +820,107 @@ pub fn field(a: &FieldArgs) -> Result<()> {
     }
     std::io::stdout().lock().write_all(o.as_bytes())?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use simulator::{Drift, Scenario, ShotsPattern, Temperature};
+
+    /// Shots of the field experiment's device with a large drift over 20-150 degC.
+    fn drifting_shots(seed: u64) -> Vec<Shot> {
+        let d = Drift {
+            bias_per_c: [3e-5, -3e-5, 1.5e-5],
+            scale_ppm_per_c: [300.0, -240.0, 180.0],
+        };
+        let sc = Scenario {
+            temperature: Some(Temperature {
+                range_c: [20.0, 150.0],
+                reference_c: 20.0,
+                acc: d,
+                mag: d,
+                ..Temperature::default()
+            }),
+            ..Scenario::field_mems()
+        };
+        sc.shots(&ShotsPattern::field_mems(), seed).unwrap().shots
+    }
+
+    #[test]
+    fn temperature_terms_round_trip_through_the_parameter_file() {
+        let shots = drifting_shots(5);
+        for order in [TemperatureOrder::Linear, TemperatureOrder::Quadratic] {
+            let opts = Options::default().temperature(order);
+            let cal = field::calibrate(&shots, BodyAxis::Z, &opts).unwrap();
+            let text = serde_json::to_string_pretty(&params_of(&cal, false).unwrap()).unwrap();
+            // T0 and the coefficients with their units in the keys.
+            let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+            let t = &v["temperature"];
+            let want = cal.temperature.unwrap();
+            assert_eq!(t["t0_c"].as_f64().unwrap(), want.t0_c);
+            for (s, c) in [
+                ("acc", &want.coefficients.acc),
+                ("mag", &want.coefficients.mag),
+            ] {
+                let k1: Vec<f64> = serde_json::from_value(t[s]["k1_per_c"].clone()).unwrap();
+                let o1: Vec<f64> = serde_json::from_value(t[s]["o1_per_c"].clone()).unwrap();
+                // serde_json writes the shortest round-trip form of each float.
+                assert_eq!(k1, c.s1.as_slice());
+                assert_eq!(o1, c.o1.as_slice());
+                let quad = order == TemperatureOrder::Quadratic;
+                assert_eq!(t[s]["k2_per_c2"].is_array(), quad);
+                assert_eq!(t[s]["o2_per_c2"].is_array(), quad);
+            }
+            // Read back, the angles are the library's at each shot's temperature (1e-9 deg:
+            // the same arithmetic in a different order).
+            let back: FieldParams = serde_json::from_str(&text).unwrap();
+            let ptr = Pointer::new(&back).unwrap();
+            for (i, (s, w)) in shots.iter().zip(cal.angles(&shots).unwrap()).enumerate() {
+                let p = ptr.pointing(i, s).unwrap();
+                assert!((p.inc_deg - w.inc_deg).abs() < 1e-9, "{p:?} vs {w:?}");
+                assert!(model::wrap_180_deg(p.az_deg - w.az_deg).abs() < 1e-9);
+                assert!(model::wrap_180_deg(p.tf_deg - w.tf_deg).abs() < 1e-9);
+            }
+            // A shot without a temperature is an error naming its row.
+            let mut s = shots[4];
+            s.temp_c = None;
+            let e = ptr.pointing(4, &s).unwrap_err().to_string();
+            assert!(e.contains("row 5: no temperature (temp_c)"), "{e}");
+        }
+        // Without temperature terms the file has no temperature object and needs none.
+        let cal = field::calibrate(&shots, BodyAxis::Z, &Options::default()).unwrap();
+        let text = serde_json::to_string(&params_of(&cal, false).unwrap()).unwrap();
+        assert!(!text.contains("temperature"));
+        let back: FieldParams = serde_json::from_str(&text).unwrap();
+        let mut s = shots[0];
+        s.temp_c = None;
+        assert!(Pointer::new(&back).unwrap().pointing(0, &s).is_ok());
+    }
+
+    #[test]
+    fn temperature_flags_need_the_joint_stage() {
+        let flags = |stage, order, t0_c| FieldFlags {
+            shots: PathBuf::from("s.csv"),
+            axis: BodyAxis::Z,
+            stage,
+            nonlinear: NonLinear::Off,
+            dip_deg: None,
+            temperature: TemperatureFlags { order, t0_c },
+        };
+        let e = flags(Stage::Aligned, TemperatureOrder::Linear, None)
+            .options()
+            .unwrap_err();
+        assert!(e.to_string().contains("needs --stage joint"), "{e}");
+        let e = flags(Stage::Joint, TemperatureOrder::None, Some(25.0))
+            .options()
+            .unwrap_err();
+        assert!(e.to_string().contains("--t0-c"), "{e}");
+        let o = flags(Stage::Joint, TemperatureOrder::Quadratic, Some(25.0))
+            .options()
+            .unwrap();
+        assert_eq!(
+            (o.temperature, o.t0_c),
+            (TemperatureOrder::Quadratic, Some(25.0))
+        );
+    }
 }
