@@ -73,6 +73,8 @@ pub(crate) struct LmEngine {
     diag: Vec<f64>,
     /// `S = D^-1 J^T J D^-1`, row-major n x n, full storage.
     s: Vec<f64>,
+    /// `J` column by column (`n x m`), for the small problems' `J^T J` by dot products.
+    jt: Vec<f64>,
     /// `D^-1 g`.
     gs: Vec<f64>,
     /// Equilibration `E_j = sqrt(S_jj)` (1 for a zero column): the factorizations work on
@@ -148,6 +150,11 @@ impl LmEngine {
             g: vec![0.0; n],
             diag,
             s: vec![0.0; n * n],
+            jt: if m * n * n < GEMM_MIN_WORK {
+                vec![0.0; m * n]
+            } else {
+                Vec::new()
+            },
             gs: vec![0.0; n],
             eq: vec![1.0; n],
             se: vec![0.0; n * n],
@@ -241,29 +248,24 @@ impl LmEngine {
         if !self.cost.is_finite() {
             return Err(crate::Error::NonFiniteCost(self.cost));
         }
-        // g = J^T f and S = J^T J. Small problems: one rank-one update per row, skipping
-        // zero entries (the tilt objective's 100 x 9). Large ones: faer's blocked, SIMD
-        // matrix product (sequential, so the result does not depend on the thread count),
-        // several times faster for the tall Jacobians of the joint and angle-and-invariant
-        // objectives (400-1,000 rows x 18 columns) and slower below.
+        // g = J^T f and S = J^T J (lower triangle). Small problems: J transposed once, then
+        // one dot product of two columns per entry (four accumulators: SIMD-friendly, and
+        // about five times faster than a rank-one update per row for the tilt objective's
+        // 100 x 9). Large ones: faer's blocked, SIMD matrix product (sequential, so the
+        // result does not depend on the thread count), several times faster for the tall
+        // Jacobians of the joint and angle-and-invariant objectives (400-1,000 rows x 18
+        // columns) and slower below.
         if m * n * n < GEMM_MIN_WORK {
-            self.g.iter_mut().for_each(|v| *v = 0.0);
-            self.s.iter_mut().for_each(|v| *v = 0.0);
-            for i in 0..m {
-                let row = &self.jac[i * n..(i + 1) * n];
-                let fi = self.f[i];
-                for (gj, jij) in self.g.iter_mut().zip(row) {
-                    *gj += jij * fi;
+            for (i, row) in self.jac.chunks_exact(n).enumerate() {
+                for (j, &v) in row.iter().enumerate() {
+                    self.jt[j * m + i] = v;
                 }
-                for a in 0..n {
-                    let ra = row[a];
-                    if ra == 0.0 {
-                        continue;
-                    }
-                    let srow = &mut self.s[a * n..a * n + a + 1];
-                    for (sab, rb) in srow.iter_mut().zip(&row[..=a]) {
-                        *sab += ra * rb;
-                    }
+            }
+            for a in 0..n {
+                let ca = &self.jt[a * m..(a + 1) * m];
+                self.g[a] = dot(ca, &self.f);
+                for b in 0..=a {
+                    self.s[a * n + b] = dot(ca, &self.jt[b * m..(b + 1) * m]);
                 }
             }
         } else {
