@@ -641,6 +641,10 @@ fn calibrate_shots(a: &CalibrateArgs) -> Result<()> {
             stage: f.stage.unwrap_or_default().into(),
             nonlinear: field::NonLinear::Off,
             dip_deg: f.known_dip.then_some(a.dip_deg),
+            temperature: crate::field_cmd::TemperatureFlags {
+                order: f.temperature.unwrap_or_default(),
+                t0_c: None,
+            },
         },
         out: a.out.clone(),
     };
@@ -670,8 +674,9 @@ pub fn calibrate(a: &CalibrateArgs) -> Result<()> {
         None => tilt.clone(),
     };
     let plan = MethodPlan::from_flags(&a.method).map_err(anyhow::Error::msg)?;
-    // the vector method fits readings, not azimuths: near-vertical positions are fine
-    let uses_azimuth = plan.spec.has_azimuth() && !plan.spec.needs_toolface();
+    // the vector and field methods fit readings, not azimuths: near-vertical positions
+    // are fine
+    let uses_azimuth = plan.spec.fits_reference_azimuths();
     let mut notes = Vec::new();
     if uses_azimuth {
         let (kept, dropped) = calib::method::drop_near_vertical(&azimuth);
