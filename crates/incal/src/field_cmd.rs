@@ -534,13 +534,13 @@ pub fn calibrate_field(a: &CalibrateFieldArgs) -> Result<()> {
     for g in &ev.groups {
         o += &format!("  {}\n", serde_json::to_string(g)?);
     }
-    o += &identifiability_text(&id);
+    o += &identifiability_text(&id, cal.temperature.is_some());
     o += &format!("wrote {}\n", a.out.display());
     std::io::stdout().lock().write_all(o.as_bytes())?;
     Ok(())
 }
 
-fn identifiability_text(id: &Identifiability) -> String {
+fn identifiability_text(id: &Identifiability, temperature: bool) -> String {
     let sv: Vec<String> = id
         .singular_values
         .iter()
@@ -560,6 +560,9 @@ fn identifiability_text(id: &Identifiability) -> String {
             "  {} null direction(s) (not determined by these shots; on the usual layout 4: a common rotation of the body frame (3) and the roll about the pointing axis (1)):\n",
             id.null_directions.len()
         );
+        if temperature {
+            o += "  with temperature terms the scale terms are diagonal in the body frame, which ties the common rotation weakly: expect 1 null direction (the roll) and 3 small singular values\n";
+        }
         for (i, d) in id.null_directions.iter().enumerate() {
             let c: Vec<String> = d
                 .components
