@@ -1224,7 +1224,7 @@ grouped shots of the angle between a shot's world pointing direction and the mea
 of the rest of its group, in degrees. For the field methods each shot is held out and the \
 calibration refitted on the other shots (leave-one-out). The references use the same \
 statistic on the same noisy shots with one fixed calibration, nothing refitted: `{FLOOR}` is \
-the device's true (Kg, Og, Km, Om) and true pointing axis (what a perfect calibration \
+the device's true (Kg, Og, Km, Om){} and true pointing axis (what a perfect calibration \
 scores; the noise floor); the `stand` rows are the same seed's simulated stand (the same \
 device, {} training positions per set) calibrated by Method I joint (TRR on inclination and \
 azimuth errors, full K) and by the vector calibration (the efficient estimator of a stand \
@@ -1240,6 +1240,11 @@ intervals; `worst / floor` the largest per-trial ratio; `spread` the in-sample g
 iterations of the full-data joint solve. `ok` counts trials whose full-data joint solve and \
 every leave-one-out refit converged; failed and non-converged trials are counted and \
 explained under the table, never averaged in.\n\n",
+        if plan.cells.iter().any(|c| c.scenario.temperature.is_some()) {
+            " at each shot's own temperature (its drift included)"
+        } else {
+            ""
+        },
         plan.scenario.train_positions,
         stats::RESAMPLES,
         joint_row.map_or("joint", |j| plan.methods[j].label.as_str()),
