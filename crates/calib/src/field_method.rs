@@ -49,6 +49,8 @@ pub struct FieldMethod {
     pub tol: Option<f64>,
     /// Evaluation budget of the joint refinement (`None`: the `field` crate's default).
     pub max_nfev: Option<usize>,
+    /// Temperature terms of the joint refinement (every position needs its `temp_c`).
+    pub temperature: model::TemperatureOrder,
 }
 
 /// The unit reference direction of the probe axis of a position (x north, y east, z down).
@@ -117,13 +119,15 @@ impl FieldMethod {
             group_tol_deg: DEFAULT_GROUP_TOL_DEG,
             tol: None,
             max_nfev: None,
+            temperature: model::TemperatureOrder::None,
         }
     }
 
     fn options(&self) -> field::Options {
         let mut o = field::Options::default()
             .stage(self.stage.into())
-            .dip_deg(self.known_dip.then_some(self.dip_deg));
+            .dip_deg(self.known_dip.then_some(self.dip_deg))
+            .temperature(self.temperature);
         if let Some(t) = self.tol {
             o.tol = t;
         }
@@ -155,11 +159,39 @@ impl Method for FieldMethod {
         let r = to_probe_axis(&cal.pointing_axis);
         let acc = SensorErrors::new(cal.acc.k * r.transpose(), cal.acc.o);
         let mag = SensorErrors::new(cal.mag.k * r.transpose() / self.b, cal.mag.o);
+        let mut warnings = Vec::new();
+        let temperature = cal.temperature.map(|mut t| {
+            // The field's terms act on the accelerometer frame's axes, `K(T) = K0 D(T)`; in
+            // the probe frame `K0 D R^T = (K0 R^T)(R D R^T)`. The model keeps a diagonal
+            // D: its diagonal is kept, the rest (the slopes times the small turn R) is
+            // dropped and its size reported. Without groups R = I and nothing is dropped.
+            let mut dropped = 0.0_f64;
+            for c in [&mut t.coefficients.acc, &mut t.coefficients.mag] {
+                for v in [&mut c.s1, &mut c.s2] {
+                    let d = r * Matrix3::from_diagonal(v) * r.transpose();
+                    for i in 0..3 {
+                        for j in 0..3 {
+                            if i != j {
+                                dropped = dropped.max(d[(i, j)].abs());
+                            }
+                        }
+                    }
+                    *v = d.diagonal();
+                }
+            }
+            if dropped > 0.0 {
+                warnings.push(format!(
+                    "temperature scale slopes turned into the probe frame: off-diagonal \
+                     parts up to {dropped:.2e} per degC (or degC^2) dropped"
+                ));
+            }
+            t
+        });
         let calibration = Calibration::Sensor(SensorCalibration {
             parameterisation: Parameterisation::Full,
             acc,
             mag: Some(mag),
-            temperature: None,
+            temperature,
         });
         let (az, _) = drop_near_vertical(data.azimuth);
         let ev = calibration.evaluate(data.tilt, &az)?;
@@ -199,12 +231,15 @@ impl Method for FieldMethod {
                 time_s,
             }),
         }
-        let mut warnings = vec![format!(
-            "reference-free: the stand's INC and AZ only grouped its positions ({groups} \
+        warnings.insert(
+            0,
+            format!(
+                "reference-free: the stand's INC and AZ only grouped its positions ({groups} \
              same-direction group(s) of {grouped} positions, {} free); the toolface's zero \
              is the accelerometer frame's (not determined without references)",
-            shots.len() - grouped
-        )];
+                shots.len() - grouped
+            ),
+        );
         if groups == 0 {
             warnings.push(
                 "no same-direction groups: the probe axis is the z axis of the accelerometer's \

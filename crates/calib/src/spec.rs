@@ -448,6 +448,9 @@ pub struct FieldSpec {
     /// Evaluation budget of the joint refinement.
     #[serde(default)]
     pub max_nfev: Option<usize>,
+    /// Temperature terms of the joint refinement: `none` (default), `linear`, `quadratic`.
+    #[serde(default)]
+    pub temperature: TemperatureOrder,
 }
 
 impl Default for FieldSpec {
@@ -458,6 +461,7 @@ impl Default for FieldSpec {
             group_tol_deg: default_group_tol_deg(),
             tol: None,
             max_nfev: None,
+            temperature: TemperatureOrder::None,
         }
     }
 }
@@ -897,6 +901,7 @@ impl MethodSpec {
                 group_tol_deg: s.group_tol_deg,
                 tol: s.tol,
                 max_nfev: s.max_nfev,
+                temperature: s.temperature,
             })),
             Self::Vector(s) => Ok(Box::new(crate::vector::VectorMethod {
                 param: s.param,

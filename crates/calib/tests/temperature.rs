@@ -495,3 +495,35 @@ fn vector_calibration_needs_a_temperature_spread() {
         .to_string();
     assert!(err.contains("training position 0"), "{err}");
 }
+
+/// The reference-free calibration of the stand's readings (`method = "field"`) with linear
+/// temperature terms keeps its no-drift errors at the sweep's largest drift; without them it
+/// does not (the same criteria as the stand methods above). The paper's stand has no
+/// same-direction groups, so the probe frame is the field fit's own and the terms carry
+/// over exactly.
+#[test]
+fn compensated_field_calibration_undoes_the_largest_drift() {
+    let field = |t: TemperatureOrder| {
+        calib::MethodSpec::Field(calib::FieldSpec {
+            temperature: t,
+            ..calib::FieldSpec::default()
+        })
+        .build(&calib::Site::default())
+        .unwrap()
+    };
+    let (comp, plain) = (
+        field(TemperatureOrder::Linear),
+        field(TemperatureOrder::None),
+    );
+    let [(c0, ca0), (c1, ca1), (p0, pa0), (p1, pa1)] = drift_errors(comp.as_ref(), plain.as_ref());
+    for (k, set) in ["noisy", "clean"].into_iter().enumerate() {
+        println!(
+            "field {set}: tilt compensated {:.5} -> {:.5}, uncompensated {:.5} -> {:.5}; azimuth compensated {:.5} -> {:.5}, uncompensated {:.5} -> {:.5} deg",
+            c0[k], c1[k], p0[k], p1[k], ca0[k], ca1[k], pa0[k], pa1[k]
+        );
+        assert!(c1[k] <= 1.10 * c0[k], "{set} tilt: {c1:?} vs {c0:?}");
+        assert!(ca1[k] <= 1.10 * ca0[k], "{set} azimuth: {ca1:?} vs {ca0:?}");
+        assert!(p1[k] > 1.10 * p0[k], "{set} tilt: {p1:?} vs {p0:?}");
+        assert!(pa1[k] > 1.10 * pa0[k], "{set} azimuth: {pa1:?} vs {pa0:?}");
+    }
+}
