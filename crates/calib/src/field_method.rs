@@ -22,7 +22,7 @@
 use crate::calibration::{Calibration, Fit, SensorCalibration};
 use crate::error::{Error, Result};
 use crate::method::{FitData, Method, drop_near_vertical};
-use crate::report::{FitReport, SolverReport, Termination};
+use crate::report::{FitReport, SolverReport};
 use model::{BodyAxis, Observation, Parameterisation, SensorErrors, Shot};
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use std::time::Instant;
@@ -216,20 +216,12 @@ impl Method for FieldMethod {
                 success: s.converged,
                 time_s,
             }),
-            None => stages.push(SolverReport {
-                stage: self.stage.name().into(),
-                solver: "ellipsoid fit (closed form)".into(),
-                iterations: 0,
-                nfev: 1,
-                njev: 0,
-                initial_cost: 0.0,
-                final_cost: 0.0,
-                optimality: 0.0,
-                status: format!("solved in closed form from {} positions", obs.len()),
-                termination: Termination::Solved,
-                success: true,
+            None => stages.push(SolverReport::closed_form(
+                self.stage.name(),
+                "ellipsoid fit (closed form)",
+                obs.len(),
                 time_s,
-            }),
+            )),
         }
         warnings.insert(
             0,

@@ -34,6 +34,25 @@ pub struct SolverReport {
 }
 
 impl SolverReport {
+    /// The account of a closed-form stage (no iterations): one evaluation, solved, from
+    /// `positions` positions, in `time_s` seconds.
+    pub fn closed_form(stage: &str, solver: &str, positions: usize, time_s: f64) -> Self {
+        Self {
+            stage: stage.into(),
+            solver: solver.into(),
+            iterations: 0,
+            nfev: 1,
+            njev: 0,
+            initial_cost: 0.0,
+            final_cost: 0.0,
+            optimality: 0.0,
+            status: format!("solved in closed form from {positions} positions"),
+            termination: Termination::Solved,
+            success: true,
+            time_s,
+        }
+    }
+
     /// The account of one trr solve that took `time_s` seconds.
     pub fn from_trr(stage: &str, rep: &trr::Report, time_s: f64) -> Self {
         Self {

@@ -7,7 +7,7 @@
 use crate::calibration::{Calibration, Fit, SensorCalibration};
 use crate::error::{Error, Result};
 use crate::method::{FitData, Method};
-use crate::report::{FitReport, SolverReport, Termination};
+use crate::report::{FitReport, SolverReport};
 use model::{
     EarthField, Parameterisation, SensorErrors, SensorTemperature, TemperatureModel,
     TemperatureOrder,
@@ -209,20 +209,12 @@ impl Method for VectorMethod {
                 "noise estimated from the fit residuals: sigma_g = {sg:.3e}, sigma_m = {sm:.3e} (raw units per component)"
             ));
         }
-        let stage = SolverReport {
-            stage: "vector least squares".into(),
-            solver: "linear least squares (QR)".into(),
-            iterations: 0,
-            nfev: 1,
-            njev: 0,
-            initial_cost: 0.0,
-            final_cost: 0.0,
-            optimality: 0.0,
-            status: format!("solved in closed form from {} positions", obs.len()),
-            termination: Termination::Solved,
-            success: true,
-            time_s: t0.elapsed().as_secs_f64(),
-        };
+        let stage = SolverReport::closed_form(
+            "vector least squares",
+            "linear least squares (QR)",
+            obs.len(),
+            t0.elapsed().as_secs_f64(),
+        );
         stages.insert(0, stage);
         Ok(Fit {
             calibration,

@@ -105,6 +105,29 @@ fn drift_errors(comp: &dyn Method, plain: &dyn Method) -> [([f64; 2], [f64; 2]);
     ]
 }
 
+/// Issue 14's criterion for a method that fits both sensors: at the largest drift the
+/// compensated fit's inclination and azimuth errors stay within 10% of its no-drift ones on
+/// the noisy and the clean test set, the uncompensated fit's do not.
+fn assert_compensation_holds(name: &str, comp: &dyn Method, plain: &dyn Method) {
+    let [(c0, ca0), (c1, ca1), (p0, pa0), (p1, pa1)] = drift_errors(comp, plain);
+    for (k, set) in ["noisy", "clean"].into_iter().enumerate() {
+        println!(
+            "{name} {set}: tilt compensated {:.5} -> {:.5}, uncompensated {:.5} -> {:.5}; azimuth compensated {:.5} -> {:.5}, uncompensated {:.5} -> {:.5} deg",
+            c0[k], c1[k], p0[k], p1[k], ca0[k], ca1[k], pa0[k], pa1[k]
+        );
+        assert!(c1[k] <= 1.10 * c0[k], "{name} {set} tilt: {c1:?} vs {c0:?}");
+        assert!(
+            ca1[k] <= 1.10 * ca0[k],
+            "{name} {set} azimuth: {ca1:?} vs {ca0:?}"
+        );
+        assert!(p1[k] > 1.10 * p0[k], "{name} {set} tilt: {p1:?} vs {p0:?}");
+        assert!(
+            pa1[k] > 1.10 * pa0[k],
+            "{name} {set} azimuth: {pa1:?} vs {pa0:?}"
+        );
+    }
+}
+
 #[test]
 fn compensated_method_i_undoes_the_largest_drift_of_the_sweep() {
     for objective in [Objective::Tilt, Objective::TwoStage] {
@@ -443,17 +466,7 @@ fn vector(temperature: TemperatureOrder) -> calib::VectorMethod {
 fn compensated_vector_calibration_undoes_the_largest_drift() {
     let comp = vector(TemperatureOrder::Linear);
     let plain = vector(TemperatureOrder::None);
-    let [(c0, ca0), (c1, ca1), (p0, pa0), (p1, pa1)] = drift_errors(&comp, &plain);
-    for (k, set) in ["noisy", "clean"].into_iter().enumerate() {
-        println!(
-            "vector {set}: tilt compensated {:.5} -> {:.5}, uncompensated {:.5} -> {:.5}; azimuth compensated {:.5} -> {:.5}, uncompensated {:.5} -> {:.5} deg",
-            c0[k], c1[k], p0[k], p1[k], ca0[k], ca1[k], pa0[k], pa1[k]
-        );
-        assert!(c1[k] <= 1.10 * c0[k], "{set} tilt: {c1:?} vs {c0:?}");
-        assert!(ca1[k] <= 1.10 * ca0[k], "{set} azimuth: {ca1:?} vs {ca0:?}");
-        assert!(p1[k] > 1.10 * p0[k], "{set} tilt: {p1:?} vs {p0:?}");
-        assert!(pa1[k] > 1.10 * pa0[k], "{set} azimuth: {pa1:?} vs {pa0:?}");
-    }
+    assert_compensation_holds("vector", &comp, &plain);
     // noise-free readings, an exact model: LM's tolerances (1e-8 relative) leave the
     // slopes within ~1e-10 of the truth; 1e-9 is the tolerance
     let (t, _) = drifting_fit(&comp, false);
@@ -515,15 +528,5 @@ fn compensated_field_calibration_undoes_the_largest_drift() {
         field(TemperatureOrder::Linear),
         field(TemperatureOrder::None),
     );
-    let [(c0, ca0), (c1, ca1), (p0, pa0), (p1, pa1)] = drift_errors(comp.as_ref(), plain.as_ref());
-    for (k, set) in ["noisy", "clean"].into_iter().enumerate() {
-        println!(
-            "field {set}: tilt compensated {:.5} -> {:.5}, uncompensated {:.5} -> {:.5}; azimuth compensated {:.5} -> {:.5}, uncompensated {:.5} -> {:.5} deg",
-            c0[k], c1[k], p0[k], p1[k], ca0[k], ca1[k], pa0[k], pa1[k]
-        );
-        assert!(c1[k] <= 1.10 * c0[k], "{set} tilt: {c1:?} vs {c0:?}");
-        assert!(ca1[k] <= 1.10 * ca0[k], "{set} azimuth: {ca1:?} vs {ca0:?}");
-        assert!(p1[k] > 1.10 * p0[k], "{set} tilt: {p1:?} vs {p0:?}");
-        assert!(pa1[k] > 1.10 * pa0[k], "{set} azimuth: {pa1:?} vs {pa0:?}");
-    }
+    assert_compensation_holds("field", comp.as_ref(), plain.as_ref());
 }
