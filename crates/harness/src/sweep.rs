@@ -315,6 +315,9 @@ fn summary_md(
 ) -> String {
     let trials = exp.trials;
     let labels: Vec<String> = exp.methods.iter().map(|m| m.label.clone()).collect();
+    let values: Vec<Vec<String>> = (0..axes.values.len())
+        .map(|c| table_values(exp, c, &axes.values[c]))
+        .collect();
     let mut md = format!(
         "# Sweep `{}`\n\n{}{} cells x {trials} trials per cell, seed {} (trial seed \
 `derive_seed({}, [trial])`, the same stands in every cell: common random numbers). Per trial, the statistic is the mean |error| over the test \
@@ -361,7 +364,7 @@ mean error of the method's own data set (1 = efficient).\n\n",
         let n_m = exp.methods.len();
         for r in summary {
             let b = &bounds[r.cell];
-            let mut row = axes.values[r.cell].clone();
+            let mut row = values[r.cell].clone();
             row.push(labels.get(r.method).cloned().unwrap_or_default());
             row.push(format!("{} of {}", r.ok, r.trials));
             row.push(format!("{}", r.failed + r.not_converged));
@@ -385,7 +388,7 @@ mean error of the method's own data set (1 = efficient).\n\n",
             t.push(row);
             if r.method + 1 == n_m {
                 for sb in b {
-                    let mut row = axes.values[r.cell].clone();
+                    let mut row = values[r.cell].clone();
                     row.push(sb.data.label().into());
                     row.extend(["-".to_string(), "-".to_string()]);
                     for s in [inc, az] {
@@ -625,6 +628,25 @@ fn figures(
         }
     }
     Ok(n)
+}
+
+/// A cell's axis values as the Markdown tables show them: an axis with `plot_values` by its
+/// plotted number (a multi-key axis would otherwise print every key's array), any other by
+/// its short label (a pattern's kind); the CSV files keep the values as written.
+fn table_values(exp: &Plan, cell: usize, written: &[String]) -> Vec<String> {
+    let axes = exp.sweep.as_ref().map_or(&[][..], |s| &s.axes[..]);
+    written
+        .iter()
+        .enumerate()
+        .map(|(a, w)| {
+            let moved = exp.cells[cell].values.iter().find(|v| v.axis == a);
+            match (moved, axes.get(a)) {
+                (Some(v), Some(axis)) if axis.plot_values.is_some() => format!("{}", v.plot),
+                (Some(v), _) => short_value(exp, a, &v.value),
+                (None, _) => w.clone(),
+            }
+        })
+        .collect()
 }
 
 fn short_value(exp: &Plan, axis: usize, value: &str) -> String {
