@@ -51,6 +51,9 @@ pub struct FieldMethod {
     pub max_nfev: Option<usize>,
     /// Temperature terms of the joint refinement (every position needs its `temp_c`).
     pub temperature: model::TemperatureOrder,
+    /// Name what the readings do not determine (an SVD of the joint refinement's
+    /// Jacobian, in the report's notes; off in Monte-Carlo loops).
+    pub identify: bool,
 }
 
 /// The unit reference direction of the probe axis of a position (x north, y east, z down).
@@ -120,6 +123,7 @@ impl FieldMethod {
             tol: None,
             max_nfev: None,
             temperature: model::TemperatureOrder::None,
+            identify: true,
         }
     }
 
@@ -246,6 +250,31 @@ impl Method for FieldMethod {
             cal.axis_misalignment_deg()
         ));
         let full = Parameterisation::Full;
+        if self.identify && cal.solve.is_some() {
+            let id = crate::identify::field_identifiability(&cal.jacobian_physical())?;
+            let nulls: Vec<String> = id
+                .null_directions
+                .iter()
+                .map(|d| {
+                    let c: Vec<String> = d
+                        .components
+                        .iter()
+                        .map(|(n, x)| format!("{x:+.2} {n}"))
+                        .collect();
+                    format!("[{}]", c.join(" "))
+                })
+                .collect();
+            warnings.push(format!(
+                "identifiability of the joint refinement (physical parameters, over-complete): rank {} of {}; not determined by the readings: {}",
+                id.rank,
+                id.params,
+                if nulls.is_empty() {
+                    "nothing".to_string()
+                } else {
+                    nulls.join(", ")
+                }
+            ));
+        }
         let mut parameters = Vec::with_capacity(2 * full.n_sensor() + 1);
         for (k, o, s) in [("Kg", "Og", &acc), ("Km", "Om", &mag)] {
             let values = full.pack(s)?;

@@ -902,6 +902,7 @@ impl MethodSpec {
                 tol: s.tol,
                 max_nfev: s.max_nfev,
                 temperature: s.temperature,
+                identify: site.identify,
             })),
             Self::Vector(s) => Ok(Box::new(crate::vector::VectorMethod {
                 param: s.param,

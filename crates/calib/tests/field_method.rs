@@ -183,3 +183,47 @@ fn paper_stand_is_calibrated_without_references() {
         "joint {ji} {ja} vs ellipsoid {ei} {ea}"
     );
 }
+
+/// The report names what reference-free readings cannot determine: on a stand without
+/// groups, six directions: the common rotation of the body frame (three combinations of the
+/// two sensors' antisymmetric parts) and the three rotations of the pointing axis (its two
+/// tilts have no group to fix them, the roll is never fixed); with rolled groups four: the
+/// common rotation (now turning the axis with it) and the roll.
+#[test]
+fn the_report_names_what_the_readings_do_not_determine() {
+    let site = Site {
+        identify: true,
+        ..site()
+    };
+    let m = spec(FieldStage::Joint).build(&site).unwrap();
+    let note = |obs: &[Observation]| -> String {
+        let fit = m
+            .fit(&FitData {
+                tilt: obs,
+                azimuth: obs,
+            })
+            .unwrap();
+        fit.report
+            .warnings
+            .iter()
+            .find(|w| w.starts_with("identifiability"))
+            .cloned()
+            .unwrap()
+    };
+    let sim = Simulator::new(&Scenario::paper()).unwrap();
+    let free = sim
+        .trial(derive_seed(11, &[0]))
+        .train_azimuth
+        .observations();
+    let n = note(&free);
+    assert!(n.contains("rank 22 of 28"), "{n}");
+    for axis in ["axis_rot_x", "axis_rot_y", "axis_rot_z"] {
+        assert!(n.contains(axis), "{n}");
+    }
+    // 4 groups add 8 direction parameters
+    let n = note(&clean(&rolled_stand()));
+    assert!(
+        n.contains("rank 32 of 36") && n.contains("axis_rot_z"),
+        "{n}"
+    );
+}

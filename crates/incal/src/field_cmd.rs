@@ -2,8 +2,11 @@
 //! `loo`, `angles-field` and the Monte-Carlo experiment `field`.
 
 use anyhow::{Context, Result, bail};
+use calib::identify::{
+    FieldIdentifiability as Identifiability, field_identifiability as identifiability,
+};
 use clap::Args;
-use field::{FieldCalibration, NamedJacobian, NonLinear, Options, Stage};
+use field::{FieldCalibration, NonLinear, Options, Stage};
 use formats::params::temperature::{Temperature as FileTemperature, TemperatureV2};
 use harness::field::{self as hf, FieldPlan};
 use model::{BodyAxis, SensorTemperature, Shot, TemperatureModel, TemperatureOrder};
@@ -14,11 +17,6 @@ use std::path::{Path, PathBuf};
 
 /// The format tag of a field parameter file.
 pub const FORMAT: &str = "incal-field/1";
-
-/// Singular values below this fraction of the largest are null: the exact gauges of the
-/// reference-free problem come out at ~1e-15 relative (rounding), a weak but determined
-/// direction of a poor layout at 1e-6 or more.
-pub const NULL_REL: f64 = 1e-9;
 
 fn parse_axis(s: &str) -> std::result::Result<BodyAxis, String> {
     s.parse::<BodyAxis>().map_err(|e| e.to_string())
@@ -265,76 +263,6 @@ impl SensorJson {
         }
         y
     }
-}
-
-/// One singular direction named by its largest components.
-#[derive(Debug, Clone, Serialize)]
-pub struct NullDirection {
-    /// Its singular value (relative to the largest).
-    pub relative_singular_value: f64,
-    /// `(parameter, component)` of the largest components, largest first.
-    pub components: Vec<(String, f64)>,
-}
-
-/// The identifiability report of `jacobian_physical()`.
-#[derive(Debug, Clone, Serialize)]
-pub struct Identifiability {
-    /// Singular values, largest first.
-    pub singular_values: Vec<f64>,
-    /// Numerical rank (singular values above [`NULL_REL`] of the largest).
-    pub rank: usize,
-    /// Parameters (columns).
-    pub params: usize,
-    /// Ratio of the largest to the smallest non-null singular value.
-    pub condition: f64,
-    /// The null directions, named.
-    pub null_directions: Vec<NullDirection>,
-}
-
-/// The identifiability of a named Jacobian: singular values, rank and null directions by
-/// name (each by its components of at least a third of its largest, at most 6).
-pub fn identifiability(j: &NamedJacobian) -> Result<Identifiability> {
-    let (sv, vecs) = calib::identify::singular_values_and_vectors(&j.values, j.rows, j.cols)
-        .context("identifiability: SVD")?;
-    let top = sv.first().copied().unwrap_or(0.0);
-    let rank = sv.iter().filter(|s| **s > NULL_REL * top).count();
-    let condition = if rank > 0 {
-        top / sv[rank - 1]
-    } else {
-        f64::INFINITY
-    };
-    let null_directions = sv
-        .iter()
-        .zip(&vecs)
-        .skip(rank)
-        .map(|(s, v)| {
-            let big = v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
-            let mut c: Vec<(String, f64)> = v
-                .iter()
-                .enumerate()
-                .filter(|(_, x)| x.abs() >= big / 3.0)
-                .map(|(i, x)| {
-                    (
-                        j.names.get(i).cloned().unwrap_or_else(|| format!("p{i}")),
-                        *x,
-                    )
-                })
-                .collect();
-            c.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
-            c.truncate(6);
-            NullDirection {
-                relative_singular_value: if top > 0.0 { s / top } else { 0.0 },
-                components: c,
-            }
-        })
-        .collect();
-    Ok(Identifiability {
-        singular_values: sv,
-        rank,
-        params: j.cols,
-        condition,
-        null_directions,
-    })
 }
 
 /// A field parameter file (`incal-field/1`).
