@@ -190,7 +190,7 @@ impl FieldCell {
         let v: Vec<String> = self
             .values
             .iter()
-            .map(|v| format!("{} = {}", v.label, v.value))
+            .map(|v| format!("{} = {}", v.label, v.shown))
             .collect();
         format!("cell {} ({})", self.index, v.join(", "))
     }
@@ -439,12 +439,7 @@ fn cells(
                         .map_err(|e| format!("sweep.axes[{a}]: {e}"))?;
                 }
             }
-            values.push(AxisValue {
-                axis: a,
-                label: axis.label(),
-                value: val.to_string(),
-                plot: plot_value(&axis.plot_values, val, *v),
-            });
+            values.push(AxisValue::of(a, axis, *v));
         }
         let describe = || {
             values
@@ -489,16 +484,6 @@ fn cells(
         });
     }
     Ok(out)
-}
-
-fn plot_value(plot_values: &Option<Vec<f64>>, val: &toml::Value, v: usize) -> f64 {
-    if let Some(x) = plot_values.as_ref().and_then(|p| p.get(v)) {
-        return *x;
-    }
-    let num = |x: &toml::Value| x.as_float().or_else(|| x.as_integer().map(|i| i as f64));
-    num(val)
-        .or_else(|| val.as_array().and_then(|a| a.first()).and_then(num))
-        .unwrap_or(v as f64)
 }
 
 /// What happened to one row (method or reference) in one trial.
@@ -1033,7 +1018,8 @@ fn opt(x: Option<f64>, digits: usize) -> String {
     x.map_or("-".into(), |v| sig(v, digits))
 }
 
-fn axis_values(plan: &FieldPlan, c: usize) -> Vec<String> {
+/// A cell's axis values: as written (CSV) or as tables show them (`shown`).
+fn axis_values(plan: &FieldPlan, c: usize, shown: bool) -> Vec<String> {
     let n = plan.sweep.as_ref().map_or(0, |s| s.axes.len());
     (0..n)
         .map(|a| {
@@ -1041,7 +1027,13 @@ fn axis_values(plan: &FieldPlan, c: usize) -> Vec<String> {
                 .values
                 .iter()
                 .find(|v| v.axis == a)
-                .map_or("base".to_string(), |v| v.value.clone())
+                .map_or("base".to_string(), |v| {
+                    if shown {
+                        v.shown.clone()
+                    } else {
+                        v.value.clone()
+                    }
+                })
         })
         .collect()
 }
@@ -1090,7 +1082,7 @@ pub fn export(plan: &FieldPlan, run: &FieldRun, out: &Path) -> Result<Headline> 
     let f = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v}"));
     for r in &run.records {
         let mut row = vec![r.cell.to_string()];
-        row.extend(axis_values(plan, r.cell));
+        row.extend(axis_values(plan, r.cell, false));
         row.extend([
             r.trial.to_string(),
             plan.trial_seed(r.trial).to_string(),
@@ -1153,7 +1145,7 @@ pub fn export(plan: &FieldPlan, run: &FieldRun, out: &Path) -> Result<Headline> 
     };
     for s in &summary {
         let mut row = vec![s.cell.to_string()];
-        row.extend(axis_values(plan, s.cell));
+        row.extend(axis_values(plan, s.cell, false));
         row.push(rows[s.row].clone());
         row.extend([s.trials, s.ok, s.not_converged, s.failed].map(|x| x.to_string()));
         row.push(s.reasons.clone());
@@ -1270,7 +1262,7 @@ explained under the table, never averaged in.\n\n",
     let mut t = Table::new(&cols);
     let mut notes: Vec<String> = Vec::new();
     for s in &summary {
-        let mut row = axis_values(plan, s.cell);
+        let mut row = axis_values(plan, s.cell, true);
         row.push(rows[s.row].clone());
         row.push(format!("{} of {}", s.ok, s.trials));
         row.push(format!("{}", s.failed + s.not_converged));

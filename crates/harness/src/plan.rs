@@ -612,12 +612,7 @@ fn cells(
                         .map_err(|e| format!("sweep.axes[{a}]: {e}"))?;
                 }
             }
-            values.push(AxisValue {
-                axis: a,
-                label: axis.label(),
-                value: val.to_string(),
-                plot: plot_value(axis, *v),
-            });
+            values.push(AxisValue::of(a, axis, *v));
         }
         let scenario: Scenario = value.try_into().map_err(|e: toml::de::Error| {
             format!(
@@ -637,19 +632,6 @@ fn cells(
         });
     }
     Ok(cells)
-}
-
-fn plot_value(axis: &Axis, v: usize) -> f64 {
-    if let Some(p) = &axis.plot_values
-        && let Some(x) = p.get(v)
-    {
-        return *x;
-    }
-    let num = |x: &toml::Value| x.as_float().or_else(|| x.as_integer().map(|i| i as f64));
-    let val = &axis.values[v];
-    num(val)
-        .or_else(|| val.as_array().and_then(|a| a.first()).and_then(num))
-        .unwrap_or(v as f64)
 }
 
 /// Set `path` (dotted) inside a TOML table, creating intermediate tables; the last key
@@ -731,6 +713,53 @@ pub struct AxisValue {
     pub value: String,
     /// Numeric value for plots.
     pub plot: f64,
+    /// How tables and messages show it: the plotted number when the axis gives
+    /// `plot_values` (a multi-key axis's value is every key's array), else its short label
+    /// (a stand pattern by its `kind`, an array by its distinct entries).
+    pub shown: String,
+}
+
+impl AxisValue {
+    /// Value `v` of axis `a`.
+    pub fn of(a: usize, axis: &Axis, v: usize) -> Self {
+        let val = &axis.values[v];
+        let given = axis.plot_values.as_ref().and_then(|p| p.get(v)).copied();
+        let num = |x: &toml::Value| x.as_float().or_else(|| x.as_integer().map(|i| i as f64));
+        let plot = given
+            .or_else(|| num(val))
+            .or_else(|| val.as_array().and_then(|a| a.first()).and_then(num))
+            .unwrap_or(v as f64);
+        Self {
+            axis: a,
+            label: axis.label(),
+            value: val.to_string(),
+            plot,
+            shown: given.map_or_else(|| short(val), |x| format!("{x}")),
+        }
+    }
+}
+
+/// A short label of an axis value: a pattern table shows its `kind`, an array its
+/// entries' short labels (once when they agree).
+pub(crate) fn short(v: &toml::Value) -> String {
+    match v {
+        toml::Value::Table(t) => t
+            .get("kind")
+            .and_then(|k| k.as_str())
+            .map_or_else(|| v.to_string(), String::from),
+        toml::Value::Array(a) => {
+            let parts: Vec<String> = a.iter().map(short).collect();
+            let mut uniq = parts.clone();
+            uniq.dedup();
+            if uniq.len() == 1 {
+                uniq.remove(0)
+            } else {
+                parts.join("/")
+            }
+        }
+        toml::Value::String(s) => s.clone(),
+        _ => v.to_string(),
+    }
 }
 
 impl Cell {
@@ -744,7 +773,7 @@ impl Cell {
             self.index,
             self.values
                 .iter()
-                .map(|v| format!("{} = {}", v.label, v.value))
+                .map(|v| format!("{} = {}", v.label, v.shown))
                 .collect::<Vec<_>>()
                 .join(", ")
         )

@@ -408,29 +408,6 @@ mean error of the method's own data set (1 = efficient).\n\n",
     md
 }
 
-/// A short tick label of an axis value: a pattern table shows its `kind`, an array its
-/// entries' short labels.
-fn short(v: &toml::Value) -> String {
-    match v {
-        toml::Value::Table(t) => t
-            .get("kind")
-            .and_then(|k| k.as_str())
-            .map_or_else(|| v.to_string(), String::from),
-        toml::Value::Array(a) => {
-            let parts: Vec<String> = a.iter().map(short).collect();
-            let mut uniq = parts.clone();
-            uniq.dedup();
-            if uniq.len() == 1 {
-                uniq.remove(0)
-            } else {
-                parts.join("/")
-            }
-        }
-        toml::Value::String(s) => s.clone(),
-        _ => v.to_string(),
-    }
-}
-
 fn slug(s: &str) -> String {
     let s: String = s
         .chars()
@@ -470,7 +447,7 @@ fn figures(
                 .iter()
                 .all(|v| is_num(v) || v.as_array().and_then(|a| a.first()).is_some_and(is_num));
         let categories: Option<Vec<String>> =
-            (!numeric).then(|| axis.values.iter().map(short).collect());
+            (!numeric).then(|| axis.values.iter().map(crate::plan::short).collect());
         // Slices: the cells that move this axis, grouped by the values of the others.
         let mut groups: Vec<(String, Vec<&Cell>)> = Vec::new();
         for c in cells {
@@ -483,7 +460,7 @@ fn figures(
                     .values
                     .iter()
                     .filter(|v| v.axis != a)
-                    .map(|v| format!("{} = {}", v.label, short_value(exp, v.axis, &v.value)))
+                    .map(|v| format!("{} = {}", v.label, v.shown))
                     .collect(),
             };
             let key = key.join(", ");
@@ -630,29 +607,16 @@ fn figures(
     Ok(n)
 }
 
-/// A cell's axis values as the Markdown tables show them: an axis with `plot_values` by its
-/// plotted number (a multi-key axis would otherwise print every key's array), any other by
-/// its short label (a pattern's kind); the CSV files keep the values as written.
+/// A cell's axis values as the Markdown tables show them (`AxisValue::shown`; `base` for
+/// an axis a one-at-a-time cell does not move); the CSV files keep the values as written.
 fn table_values(exp: &Plan, cell: usize, written: &[String]) -> Vec<String> {
-    let axes = exp.sweep.as_ref().map_or(&[][..], |s| &s.axes[..]);
-    written
-        .iter()
-        .enumerate()
-        .map(|(a, w)| {
-            let moved = exp.cells[cell].values.iter().find(|v| v.axis == a);
-            match (moved, axes.get(a)) {
-                (Some(v), Some(axis)) if axis.plot_values.is_some() => format!("{}", v.plot),
-                (Some(v), _) => short_value(exp, a, &v.value),
-                (None, _) => w.clone(),
-            }
+    (0..written.len())
+        .map(|a| {
+            exp.cells[cell]
+                .values
+                .iter()
+                .find(|v| v.axis == a)
+                .map_or_else(|| written[a].clone(), |v| v.shown.clone())
         })
         .collect()
-}
-
-fn short_value(exp: &Plan, axis: usize, value: &str) -> String {
-    exp.sweep
-        .as_ref()
-        .and_then(|s| s.axes.get(axis))
-        .and_then(|a| a.values.iter().find(|v| v.to_string() == value))
-        .map_or_else(|| value.to_string(), short)
 }
