@@ -109,9 +109,9 @@ pub(crate) fn probe_vectors2(
     f: &Vector3<f64>,
     f2: Option<&Vector3<f64>>,
 ) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
-    let (si, ci) = a.inc.sin_cos();
-    let (sa, ca) = a.az.sin_cos();
-    let (st, ct) = a.tf.sin_cos();
+    let (si, ci) = numeric::sin_cos(a.inc);
+    let (sa, ca) = numeric::sin_cos(a.az);
+    let (st, ct) = numeric::sin_cos(a.tf);
     let u = Vector3::new(-ct * si, st * si, ci);
     // Rz(AZ) f, then Ry(INC), then Rz(TF)
     let apply = |f: &Vector3<f64>| {
