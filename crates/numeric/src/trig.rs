@@ -24,8 +24,8 @@ const MAX_REDUCED: f64 = 1.0e6;
 /// (absolute error below 5e-16, tested against the standard library).
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    // also false for NaN, which goes to the standard library
-    if !(x.abs() <= MAX_REDUCED) {
+    // NaN fails the test and goes to the standard library too
+    if x.is_nan() || x.abs() > MAX_REDUCED {
         return x.sin_cos();
     }
     // k = round(x 2/pi) by adding and removing 1.5 * 2^52, which rounds to an integer in
