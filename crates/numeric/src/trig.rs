@@ -24,7 +24,7 @@ const MAX_REDUCED: f64 = 1.0e6;
 /// (absolute error below 5e-16, tested against the standard library).
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    // NaN fails the test and goes to the standard library too
+    // NaN, infinities and angles beyond the reduced range: the standard library
     if x.is_nan() || x.abs() > MAX_REDUCED {
         return x.sin_cos();
     }
