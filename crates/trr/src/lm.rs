@@ -256,9 +256,9 @@ impl LmEngine {
         // Jacobians of the joint and angle-and-invariant objectives (400-1,000 rows x 18
         // columns) and slower below.
         if m * n * n < GEMM_MIN_WORK {
-            for (i, row) in self.jac.chunks_exact(n).enumerate() {
-                for (j, &v) in row.iter().enumerate() {
-                    self.jt[j * m + i] = v;
+            for (j, col) in self.jt.chunks_exact_mut(m).enumerate() {
+                for (t, &v) in col.iter_mut().zip(self.jac[j..].iter().step_by(n)) {
+                    *t = v;
                 }
             }
             for a in 0..n {

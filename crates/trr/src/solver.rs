@@ -252,6 +252,12 @@ pub(crate) fn validate_inputs(
 
 /// A non-finite Jacobian entry is an error naming its position.
 pub(crate) fn check_jacobian(jac: &[f64], n: usize, iteration: usize) -> Result<()> {
+    // A NaN or an infinity makes the sum of squares non-finite, and the sum is a few
+    // vectorised operations per entry; only then (or when finite entries beyond 1e154
+    // overflow it) the entries are scanned for the first non-finite one.
+    if numeric::dot(jac, jac).is_finite() {
+        return Ok(());
+    }
     match jac.iter().position(|v| !v.is_finite()) {
         Some(k) => Err(Error::NonFiniteJacobian {
             row: k / n,
