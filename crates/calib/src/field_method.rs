@@ -149,6 +149,12 @@ impl Method for FieldMethod {
 
     fn fit(&self, data: &FitData<'_>) -> Result<Fit> {
         let t0 = Instant::now();
+        if !(self.b.is_finite() && self.b > 0.0) {
+            return Err(Error::Invalid(format!(
+                "the field method needs the site's field magnitude B > 0 (the scale of Km), got {}",
+                self.b
+            )));
+        }
         let obs = data.positions();
         let shots = stand_shots(&obs, self.group_tol_deg);
         let groups = shots
