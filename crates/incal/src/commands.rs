@@ -628,6 +628,14 @@ fn calibrate_shots(a: &CalibrateArgs) -> Result<()> {
             a.data.display()
         );
     };
+    // the same key checks as on a stand (a setting of another method is an error)
+    MethodPlan::from_flags(f).map_err(anyhow::Error::msg)?;
+    if f.tol.is_some() || f.max_nfev.is_some() {
+        bail!(
+            "--tol and --max-nfev apply to the field method on stand files; on a shots file ({}) the refinement uses calibrate-field's settings",
+            a.data.display()
+        );
+    }
     if f.group_tol_deg.is_some() || a.azimuth_data.is_some() {
         bail!(
             "--group-tol-deg and --azimuth-data apply to stand files; {} is a shots file (its groups are in its group column)",

@@ -510,6 +510,24 @@ fn field_method_through_calibrate_on_shots_and_on_a_stand() {
         &f("c.json"),
     ]);
     assert!(e.contains("--axis"), "{e}");
+    // a setting of another method is refused as on a stand
+    let e = fails(&[
+        "calibrate",
+        "--method",
+        "field",
+        "--axis",
+        "z",
+        "--objective",
+        "tilt",
+        "--data",
+        &f("shots.csv"),
+        "--out",
+        &f("c.json"),
+    ]);
+    assert!(
+        e.contains("--objective") && e.contains("method `field`"),
+        "{e}"
+    );
 
     ok(&[
         "simulate",
