@@ -807,6 +807,13 @@ impl MethodSpec {
                 if s.max_nfev == Some(0) {
                     return Err(Error::Invalid("max_nfev must be at least 1".into()));
                 }
+                if s.temperature.is_some() && s.stage != FieldStage::Joint {
+                    return Err(Error::Invalid(format!(
+                        "temperature = \"{}\" is fitted in the joint refinement: it needs stage = \"joint\", not \"{}\"",
+                        s.temperature.name(),
+                        s.stage.name()
+                    )));
+                }
                 Ok(())
             }
             Self::Invariant(s) => {

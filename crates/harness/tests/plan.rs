@@ -83,6 +83,11 @@ fn a_setting_of_another_method_is_an_error_naming_the_key() {
         e.contains("--max-nfev") && e.contains("method `rbf`"),
         "{e}"
     );
+    let e = plan_of(
+        "[[methods]]\nmethod = \"field\"\nstage = \"ellipsoid\"\ntemperature = \"linear\"\n",
+    )
+    .unwrap_err();
+    assert!(e.contains("needs stage = \"joint\""), "{e}");
     let e = plan_of("[[methods]]\nmethod = \"trr\"\nobjective = \"tilted\"\n").unwrap_err();
     assert!(e.contains("tilted"), "{e}");
 }
