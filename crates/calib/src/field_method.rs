@@ -56,19 +56,16 @@ pub struct FieldMethod {
     pub identify: bool,
 }
 
-/// The unit reference direction of the probe axis of a position (x north, y east, z down).
-fn direction(o: &Observation) -> Vector3<f64> {
-    let (si, ci) = o.inc.sin_cos();
-    let (sa, ca) = o.az.sin_cos();
-    Vector3::new(si * ca, si * sa, ci)
-}
-
 /// The stand's positions as shots: positions whose reference directions agree within
 /// `tol_deg` form a group when there are at least three of them, the others are free.
 /// Groups are numbered in the order of their first position.
 pub fn stand_shots(obs: &[Observation], tol_deg: f64) -> Vec<Shot> {
     let cos_tol = tol_deg.to_radians().cos();
-    let dirs: Vec<Vector3<f64>> = obs.iter().map(direction).collect();
+    // each position's reference direction of the probe axis (north, east, down)
+    let dirs: Vec<Vector3<f64>> = obs
+        .iter()
+        .map(|o| field::frame::from_inc_az(o.inc, o.az))
+        .collect();
     // greedy clustering on the first member of each cluster: O(N x clusters)
     let mut heads: Vec<usize> = Vec::new();
     let mut cluster = Vec::with_capacity(obs.len());
