@@ -108,22 +108,6 @@ fn to_probe_axis(p: &Vector3<f64>) -> Matrix3<f64> {
 }
 
 impl FieldMethod {
-    /// The reference-free default at a site of field magnitude `b` and dip `dip_deg`: the
-    /// joint stage, the dip estimated.
-    pub fn new(b: f64, dip_deg: f64) -> Self {
-        Self {
-            stage: crate::spec::FieldStage::Joint,
-            known_dip: false,
-            dip_deg,
-            b,
-            group_tol_deg: DEFAULT_GROUP_TOL_DEG,
-            tol: None,
-            max_nfev: None,
-            temperature: model::TemperatureOrder::None,
-            identify: true,
-        }
-    }
-
     fn options(&self) -> field::Options {
         let mut o = field::Options::default()
             .stage(self.stage.into())

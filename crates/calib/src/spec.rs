@@ -721,11 +721,6 @@ impl MethodSpec {
         self.has_azimuth() && !matches!(self, Self::Vector(_) | Self::Field(_))
     }
 
-    /// Whether it needs the recorded toolface of every training position.
-    pub fn needs_toolface(&self) -> bool {
-        matches!(self, Self::Vector(_))
-    }
-
     /// Training positions needed at the least (one per free parameter of a stage).
     pub fn min_positions(&self) -> usize {
         if let Self::Field(_) = self {

@@ -447,6 +447,14 @@ fn field_method_through_calibrate_on_shots_and_on_a_stand() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
     let f = |n: &str| d.join(n).display().to_string();
+    // `calibrate ARGS --data DATA --out c.json`, which must fail: its stderr
+    let refused = |args: &[&str], data: &str| {
+        let out = f("c.json");
+        let mut v = vec!["calibrate"];
+        v.extend_from_slice(args);
+        v.extend(["--data", data, "--out", &out]);
+        fails(&v)
+    };
     ok(&[
         "simulate-shots",
         "--experiment",
@@ -487,43 +495,18 @@ fn field_method_through_calibrate_on_shots_and_on_a_stand() {
     );
 
     // shots need the field method and an axis; a stand needs no axis
-    let e = fails(&[
-        "calibrate",
-        "--method",
-        "trr",
-        "--data",
-        &f("shots.csv"),
-        "--out",
-        &f("c.json"),
-    ]);
+    let e = refused(&["--method", "trr"], &f("shots.csv"));
     assert!(
         e.contains("shots file") && e.contains("--method field"),
         "{e}"
     );
-    let e = fails(&[
-        "calibrate",
-        "--method",
-        "field",
-        "--data",
-        &f("shots.csv"),
-        "--out",
-        &f("c.json"),
-    ]);
+    let e = refused(&["--method", "field"], &f("shots.csv"));
     assert!(e.contains("--axis"), "{e}");
     // a setting of another method is refused as on a stand
-    let e = fails(&[
-        "calibrate",
-        "--method",
-        "field",
-        "--axis",
-        "z",
-        "--objective",
-        "tilt",
-        "--data",
+    let e = refused(
+        &["--method", "field", "--axis", "z", "--objective", "tilt"],
         &f("shots.csv"),
-        "--out",
-        &f("c.json"),
-    ]);
+    );
     assert!(
         e.contains("--objective") && e.contains("method `field`"),
         "{e}"
@@ -538,17 +521,7 @@ fn field_method_through_calibrate_on_shots_and_on_a_stand() {
         "--out",
         &f("stand.csv"),
     ]);
-    let e = fails(&[
-        "calibrate",
-        "--method",
-        "field",
-        "--axis",
-        "y",
-        "--data",
-        &f("stand.csv"),
-        "--out",
-        &f("c.json"),
-    ]);
+    let e = refused(&["--method", "field", "--axis", "y"], &f("stand.csv"));
     assert!(e.contains("--axis") && e.contains("stand"), "{e}");
     let out = ok(&[
         "calibrate",
