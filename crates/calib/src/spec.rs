@@ -423,6 +423,16 @@ impl From<FieldStage> for field::Stage {
     }
 }
 
+impl From<field::Stage> for FieldStage {
+    fn from(s: field::Stage) -> Self {
+        match s {
+            field::Stage::Ellipsoid => Self::Ellipsoid,
+            field::Stage::Aligned => Self::Aligned,
+            field::Stage::Joint => Self::Joint,
+        }
+    }
+}
+
 fn default_group_tol_deg() -> f64 {
     crate::field_method::DEFAULT_GROUP_TOL_DEG
 }

@@ -76,23 +76,15 @@ impl FieldMethod {
 
 /// Parse a stage name: `ellipsoid`, `aligned` or `joint`.
 pub fn parse_stage(s: &str) -> std::result::Result<Stage, String> {
-    match s {
-        "ellipsoid" => Ok(Stage::Ellipsoid),
-        "aligned" => Ok(Stage::Aligned),
-        "joint" => Ok(Stage::Joint),
-        _ => Err(format!(
-            "unknown stage `{s}`: expected ellipsoid, aligned or joint"
-        )),
-    }
+    // the names are calib's (`method = "field"` takes the same ones)
+    s.parse::<calib::FieldStage>()
+        .map(Stage::from)
+        .map_err(|e| e.to_string())
 }
 
 /// The name of a stage.
 pub fn stage_name(s: Stage) -> &'static str {
-    match s {
-        Stage::Ellipsoid => "ellipsoid",
-        Stage::Aligned => "aligned",
-        Stage::Joint => "joint",
-    }
+    calib::FieldStage::from(s).name()
 }
 
 /// Parse non-linear terms: `off`, `auto` (orders 0..=2 chosen by leave-one-out), `1`

@@ -252,7 +252,10 @@ fn bad_settings_are_named() {
     let e = fails(&["loo", "--shots", &shots, "--axis", "w"]);
     assert!(e.contains("--axis"), "{e}");
     let e = fails(&["loo", "--shots", &shots, "--axis", "z", "--stage", "full"]);
-    assert!(e.contains("expected ellipsoid, aligned or joint"), "{e}");
+    assert!(
+        e.contains("expected one of ellipsoid, aligned, joint"),
+        "{e}"
+    );
     // A stand parameter file is not a field parameter file.
     let bogus = p(d.path(), "bogus.json");
     std::fs::write(&bogus, "{\"format\": \"incal-params/2\"}").unwrap();
