@@ -9,6 +9,17 @@ use crate::sensor_fit::{self, SensorFitSettings, Stage, StageSolver};
 use model::{AngleResiduals, Parameterisation};
 use std::time::Instant;
 
+/// The variable scaling of Method I's solves: Moré's, from the Jacobian's column norms
+/// (MINPACK's `mode = 1`, scipy's `x_scale = 'jac'`). The parameters differ in kind (gains
+/// near 9.8 or 0.65, offsets near 0, cross terms near 0) and in how strongly the angles see
+/// them; in their raw units the trust region is a poor shape, and on stands that see the
+/// gains only weakly (gravity along the probe axes: the `six` and `twenty_four` patterns)
+/// Levenberg-Marquardt then creeps along the weak valley with a constant tiny step until
+/// its evaluation budget is spent (a `six` stand of 24 positions: 876 iterations and not
+/// converged, against 23 iterations to the minimum with this scaling; on the paper's
+/// stands the same 3 iterations and cost).
+pub const METHOD_I_X_SCALE: trr::XScale = trr::XScale::Jacobian;
+
 /// Method I: `min sum e_i^2` over the objective's residuals, by TRR.
 #[derive(Debug, Clone)]
 pub struct MethodI {
@@ -23,7 +34,9 @@ impl MethodI {
     pub fn new(objective: Objective, param: Parameterisation) -> Self {
         Self {
             settings: SensorFitSettings::new(objective, param),
-            options: trr::Options::default().method(trr::Method::Auto),
+            options: trr::Options::default()
+                .method(trr::Method::Auto)
+                .x_scale(METHOD_I_X_SCALE),
         }
     }
 }

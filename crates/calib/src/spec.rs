@@ -535,7 +535,7 @@ impl TrrSpec {
 
     /// The trr options this spec asks for.
     pub fn options(&self) -> Result<trr::Options> {
-        let mut o = trr::Options::default();
+        let mut o = trr::Options::default().x_scale(crate::method_i::METHOD_I_X_SCALE);
         if let Some(t) = self.tol {
             o = o.tol(t);
         }
