@@ -118,19 +118,39 @@ fn cell_manifest(dir: &Path, c: usize) -> PathBuf {
     dir.join(format!("cell-{c:04}.json"))
 }
 
-/// Records as CSV text with a header (the columns are the record's fields).
-pub fn records_csv(records: &[TrialRecord], what: &str) -> Result<Vec<u8>> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in records {
-        w.serialize(r).map_err(|cause| Error::Csv {
+/// Records per piece when [`records_csv`] writes in parallel: below two pieces' worth the
+/// records are written in one piece (a sweep cell of 200 trials is a few hundred records).
+const CSV_PIECE: usize = 2048;
+
+/// Records as CSV text with a header (the columns are the record's fields). Large sets are
+/// written in pieces in parallel and joined: the same bytes as one writer (each piece
+/// but the first without the header), so the output does not depend on the thread count.
+pub fn records_csv<R>(records: &[R], what: &str) -> Result<Vec<u8>>
+where
+    R: std::borrow::Borrow<TrialRecord> + Sync,
+{
+    let piece = |rows: &[R], header: bool| -> Result<Vec<u8>> {
+        let err = |cause| Error::Csv {
             what: what.into(),
             cause,
-        })?;
+        };
+        let mut w = csv::WriterBuilder::new()
+            .has_headers(header)
+            .from_writer(Vec::new());
+        for r in rows {
+            w.serialize(r.borrow()).map_err(err)?;
+        }
+        w.into_inner().map_err(|e| err(e.into_error().into()))
+    };
+    if records.len() < 2 * CSV_PIECE {
+        return piece(records, true);
     }
-    w.into_inner().map_err(|e| Error::Csv {
-        what: what.into(),
-        cause: e.into_error().into(),
-    })
+    let pieces = records
+        .par_chunks(CSV_PIECE)
+        .enumerate()
+        .map(|(i, rows)| piece(rows, i == 0))
+        .collect::<Result<Vec<_>>>()?;
+    Ok(pieces.concat())
 }
 
 /// Parse records written by [`records_csv`].
@@ -446,19 +466,21 @@ fn write_cell(
     trials: usize,
     timing: &CellTiming,
 ) -> Result<()> {
-    let rows: Vec<TrialRecord> = st
-        .rows
-        .lock()
-        .map(|r| r.iter().flatten().flatten().cloned().collect())
-        .unwrap_or_default();
     let path = cell_csv(dir, c);
-    let bytes = records_csv(&rows, &path.display().to_string())?;
+    let (bytes, n_records) = {
+        let guard = st.rows.lock();
+        let rows: Vec<&TrialRecord> = match &guard {
+            Ok(r) => r.iter().flatten().flatten().collect(),
+            Err(_) => Vec::new(),
+        };
+        (records_csv(&rows, &path.display().to_string())?, rows.len())
+    };
     atomic::write(&path, &bytes).map_err(|e| Error::io(&path, e))?;
     let manifest = CellManifest {
         fingerprint: fp.into(),
         cell: c,
         trials,
-        records: rows.len(),
+        records: n_records,
         checksum: format!("{:016x}", fnv1a(&bytes)),
         timing: timing.clone(),
     };

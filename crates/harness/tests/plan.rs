@@ -152,3 +152,20 @@ fn labels_with_quotes_round_trip_through_the_records() {
     assert_eq!(back, run.records);
     assert_eq!(back[0].method, "Method \"I\", P_g");
 }
+
+/// Thousands of records are written in pieces in parallel: the bytes are those of one
+/// writer over all of them (one header, every record in order), and they read back equal.
+#[test]
+fn many_records_are_written_as_one_writer_would() {
+    let p = plan_of("trials = 3\n[scenario]\ntrain_positions = 20\ntest_positions = 8\n[[methods]]\nlabel = 'Method \"I\", P_g'\nmethod = \"trr\"\n").unwrap();
+    let run = harness::run(&p, &RunOptions::default()).unwrap();
+    // 3 distinct records repeated past several pieces, with a ragged last piece
+    let many: Vec<_> = run.records.iter().cycle().take(10_007).cloned().collect();
+    let bytes = harness::runner::records_csv(&many, "t").unwrap();
+    let mut one = csv::Writer::from_writer(Vec::new());
+    for r in &many {
+        one.serialize(r).unwrap();
+    }
+    assert_eq!(bytes, one.into_inner().unwrap());
+    assert_eq!(harness::runner::parse_records(&bytes, "t").unwrap(), many);
+}
