@@ -353,3 +353,62 @@ fn reported_gains_are_the_physical_ones() {
         );
     }
 }
+
+/// An axis-aligned stand (`six`: gravity along the six probe-axis directions, 24 positions)
+/// leaves the relative scales of the accelerometer's axes weakly determined by the
+/// inclination. Method I tilt still ends converged on every one of 20 seeds (it crept to
+/// its evaluation budget on most of them before its variables were scaled by the
+/// Jacobian), the report's weakest non-gauge singular value is far below that of 24 random
+/// positions of the same seed (measured: 4e-4 to 1e-3 of the largest against 0.09 to 0.21,
+/// at least 120x; the test asks for 30x), and where it counts as weak (below
+/// `identify::WEAK_RTOL`) the named combination is one of Kg's diagonal terms.
+#[test]
+fn method_i_converges_on_axis_aligned_stands_and_names_what_they_leave_weak() {
+    let random = Scenario::paper();
+    let mut six = Scenario::paper();
+    six.tilt_set = simulator::Pattern::Six {
+        az_offset_deg: [0.0, 0.0],
+    };
+    // the smallest relative singular value above the exact scale gauge
+    let weakest = |id: &calib::identify::Identifiability| {
+        let s = &id.singular_values;
+        s[s.len() - 2] / s[0]
+    };
+    for seed in 0..20 {
+        let fit = |scenario: &Scenario| {
+            let tilt = scenario
+                .stand(Set::Tilt, Role::Train, 24, seed, true)
+                .unwrap()
+                .observations();
+            let fit = MethodI::new(Objective::Tilt, Parameterisation::Symmetric)
+                .fit(&FitData {
+                    tilt: &tilt,
+                    azimuth: &[],
+                })
+                .unwrap();
+            assert!(
+                fit.report.success(),
+                "seed {seed}: {}",
+                fit.report.status_line()
+            );
+            fit.report.identifiability.unwrap()
+        };
+        let (id_six, id_random) = (fit(&six), fit(&random));
+        assert!(
+            weakest(&id_six) < weakest(&id_random) / 30.0,
+            "seed {seed}: {} vs {}",
+            weakest(&id_six),
+            weakest(&id_random)
+        );
+        if let Some(weak) = id_six.directions.iter().find(|d| !d.unidentified) {
+            let diagonal = weak
+                .components
+                .iter()
+                .filter(|(name, c)| {
+                    matches!(name.as_str(), "Kg_xx" | "Kg_yy" | "Kg_zz") && c.abs() > 0.1
+                })
+                .count();
+            assert!(diagonal >= 2, "seed {seed}: {:?}", weak.components);
+        }
+    }
+}
