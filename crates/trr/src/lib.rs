@@ -5,6 +5,7 @@
 mod argmin_solver;
 mod error;
 mod fd;
+mod linearization;
 mod lm;
 mod loss;
 mod options;

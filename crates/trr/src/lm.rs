@@ -14,12 +14,12 @@
 //! cost (a gauge) is never walked along.
 
 use crate::error::Result;
-use crate::fd::{self, FdWork};
+use crate::linearization::Linearization;
 use crate::loss;
-use crate::options::{FiniteDiff, Loss, Options, XScale};
+use crate::options::{Loss, Options, XScale};
 use crate::problem::Problem;
 use crate::report::{Report, Status};
-use crate::solver::{check_jacobian, validate_inputs};
+use crate::solver::validate_inputs;
 use crate::subproblem::norm;
 use numeric::dot;
 
@@ -51,8 +51,6 @@ pub(crate) struct LmEngine {
     max_nfev: usize,
     loss: Loss,
     f_scale: f64,
-    scheme: FiniteDiff,
-    analytic: bool,
     /// Moré's scaling: `D` is the running maximum of the column norms of `J`.
     jac_scale: bool,
     lb: Vec<f64>,
@@ -60,14 +58,9 @@ pub(crate) struct LmEngine {
 
     pub(crate) x: Vec<f64>,
     x_new: Vec<f64>,
-    /// Residuals at x, loss-scaled (equal to `f_true` for the linear loss).
-    f: Vec<f64>,
-    pub(crate) f_true: Vec<f64>,
+    /// Residuals and Jacobian at x.
+    pub(crate) lin: Linearization,
     f_new: Vec<f64>,
-    /// Jacobian at x, row-major, loss-scaled.
-    jac: Vec<f64>,
-    /// Unscaled Jacobian (robust losses only; else empty).
-    jac_true: Vec<f64>,
     g: Vec<f64>,
     /// Scaling `D` (trust region `||D p|| <= delta`).
     diag: Vec<f64>,
@@ -98,7 +91,6 @@ pub(crate) struct LmEngine {
     y: Vec<f64>,
     p: Vec<f64>,
     w: Vec<f64>,
-    fd: FdWork,
 
     delta: f64,
     par: f64,
@@ -106,8 +98,6 @@ pub(crate) struct LmEngine {
     pub(crate) initial_cost: f64,
     pub(crate) g_norm: f64,
     pub(crate) nfev: usize,
-    pub(crate) njev: usize,
-    pub(crate) nfev_jac: usize,
     pub(crate) iteration: usize,
     pub(crate) status: Option<Status>,
 }
@@ -120,7 +110,6 @@ impl LmEngine {
     ) -> Result<Self> {
         let (m, n) = problem.dims();
         validate_inputs(m, n, x0, None, options)?;
-        let robust = options.loss != Loss::Linear;
         let (diag, jac_scale) = match &options.x_scale {
             XScale::Fixed(s) if s.is_empty() => (vec![1.0; n], false),
             XScale::Fixed(s) => (s.iter().map(|v| 1.0 / v).collect(), false),
@@ -135,18 +124,13 @@ impl LmEngine {
             max_nfev: options.max_nfev.unwrap_or(100 * n),
             loss: options.loss,
             f_scale: options.f_scale,
-            scheme: options.jac,
-            analytic: false,
             jac_scale,
             lb: vec![f64::NEG_INFINITY; n],
             ub: vec![f64::INFINITY; n],
             x: x0.to_vec(),
             x_new: vec![0.0; n],
-            f: vec![0.0; m],
-            f_true: vec![0.0; m],
+            lin: Linearization::new(m, n, options),
             f_new: vec![0.0; m],
-            jac: vec![0.0; m * n],
-            jac_true: if robust { vec![0.0; m * n] } else { Vec::new() },
             g: vec![0.0; n],
             diag,
             s: vec![0.0; n * n],
@@ -168,28 +152,24 @@ impl LmEngine {
             y: vec![0.0; n],
             p: vec![0.0; n],
             w: vec![0.0; n],
-            fd: FdWork::new(m, n),
             delta: 1.0,
             par: 0.0,
             cost: 0.0,
             initial_cost: 0.0,
             g_norm: f64::INFINITY,
             nfev: 0,
-            njev: 0,
-            nfev_jac: 0,
             iteration: 0,
             status: None,
         };
-        problem.residuals(&e.x, &mut e.f_true);
+        problem.residuals(&e.x, &mut e.lin.f_true);
         e.nfev = 1;
-        if let Some(index) = e.f_true.iter().position(|v| !v.is_finite()) {
+        if let Some(index) = e.lin.f_true.iter().position(|v| !v.is_finite()) {
             return Err(crate::Error::NonFiniteResidual {
                 index,
-                value: e.f_true[index],
+                value: e.lin.f_true[index],
             });
         }
-        let target = if robust { &mut e.jac_true } else { &mut e.jac };
-        e.analytic = problem.jacobian(&e.x, target);
+        e.lin.start(problem, &e.x);
         e.update_jacobian(problem, true)?;
         e.initial_cost = e.cost;
         let dx: f64 =
@@ -211,40 +191,13 @@ impl LmEngine {
     /// scaled normal matrix `S` and gradient `D^-1 g`.
     fn update_jacobian<P: Problem + ?Sized>(&mut self, problem: &mut P, first: bool) -> Result<()> {
         let (m, n) = (self.m, self.n);
-        let robust = self.loss != Loss::Linear;
-        {
-            let target = if robust {
-                &mut self.jac_true
-            } else {
-                &mut self.jac
-            };
-            if self.analytic {
-                if !first {
-                    problem.jacobian(&self.x, target);
-                }
-            } else {
-                self.nfev_jac += fd::jacobian(
-                    problem,
-                    self.scheme,
-                    &self.x,
-                    &self.f_true,
-                    &self.lb,
-                    &self.ub,
-                    &mut self.fd,
-                    target,
-                );
-            }
-            self.njev += 1;
-            check_jacobian(target, n, self.iteration)?;
-        }
-        self.f.copy_from_slice(&self.f_true);
-        if robust {
-            self.jac.copy_from_slice(&self.jac_true);
-            self.cost =
-                loss::scale_for_robust_loss(self.loss, self.f_scale, &mut self.f, &mut self.jac, n);
-        } else {
-            self.cost = loss::cost(Loss::Linear, 1.0, &self.f);
-        }
+        self.cost = self.lin.update(
+            problem,
+            &self.x,
+            (&self.lb, &self.ub),
+            first,
+            self.iteration,
+        )?;
         if !self.cost.is_finite() {
             return Err(crate::Error::NonFiniteCost(self.cost));
         }
@@ -257,13 +210,13 @@ impl LmEngine {
         // columns) and slower below.
         if m * n * n < GEMM_MIN_WORK {
             for (j, col) in self.jt.chunks_exact_mut(m).enumerate() {
-                for (t, &v) in col.iter_mut().zip(self.jac[j..].iter().step_by(n)) {
+                for (t, &v) in col.iter_mut().zip(self.lin.jac[j..].iter().step_by(n)) {
                     *t = v;
                 }
             }
             for a in 0..n {
                 let ca = &self.jt[a * m..(a + 1) * m];
-                self.g[a] = dot(ca, &self.f);
+                self.g[a] = dot(ca, &self.lin.f);
                 for b in 0..=a {
                     self.s[a * n + b] = dot(ca, &self.jt[b * m..(b + 1) * m]);
                 }
@@ -271,8 +224,8 @@ impl LmEngine {
         } else {
             use faer::linalg::matmul::matmul;
             use faer::{Accum, MatMut, MatRef, Par};
-            let j = MatRef::from_row_major_slice(&self.jac, m, n);
-            let f = MatRef::from_column_major_slice(&self.f, m, 1);
+            let j = MatRef::from_row_major_slice(&self.lin.jac, m, n);
+            let f = MatRef::from_column_major_slice(&self.lin.f, m, 1);
             matmul(
                 MatMut::from_row_major_slice_mut(&mut self.s, n, n),
                 Accum::Replace,
@@ -625,7 +578,7 @@ impl LmEngine {
         }
         if actual_reduction > 0.0 {
             std::mem::swap(&mut self.x, &mut self.x_new);
-            std::mem::swap(&mut self.f_true, &mut self.f_new);
+            std::mem::swap(&mut self.lin.f_true, &mut self.f_new);
             self.cost = cost_new;
             self.update_jacobian(problem, false)?;
         }
@@ -635,17 +588,18 @@ impl LmEngine {
     }
 
     pub(crate) fn into_report(self) -> Report {
-        let robust = self.loss != Loss::Linear;
+        let (nfev_jac, njev) = (self.lin.nfev_jac, self.lin.njev);
+        let (residuals, jacobian) = self.lin.into_parts();
         Report {
             active_mask: vec![0; self.n],
             x: self.x,
             cost: self.cost,
-            residuals: self.f_true,
-            jacobian: if robust { self.jac_true } else { self.jac },
+            residuals,
+            jacobian,
             optimality: self.g_norm,
             nfev: self.nfev,
-            nfev_jac: self.nfev_jac,
-            njev: self.njev,
+            nfev_jac,
+            njev,
             iterations: self.iteration,
             status: self.status.unwrap_or(Status::MaxNfev {
                 max_nfev: self.max_nfev,

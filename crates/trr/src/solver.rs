@@ -2,10 +2,10 @@
 //! `least_squares(method='trf')` with the exact, SVD-based subproblem solver).
 
 use crate::error::{Error, Result};
-use crate::fd::{self, FdWork};
+use crate::linearization::Linearization;
 use crate::lm::LmEngine;
 use crate::loss;
-use crate::options::{FiniteDiff, Loss, Method, Options, XScale};
+use crate::options::{Loss, Method, Options, XScale};
 use crate::problem::{Bounds, Problem};
 use crate::report::{Report, Status};
 use crate::subproblem::{
@@ -90,16 +90,16 @@ impl Driver {
     /// `(x, cost, raw residuals)` at the current iterate.
     pub(crate) fn state(&self) -> (&[f64], f64, &[f64]) {
         match self {
-            Driver::Trf(e) => (&e.x, e.cost, &e.f_true),
-            Driver::Lm(e) => (&e.x, e.cost, &e.f_true),
+            Driver::Trf(e) => (&e.x, e.cost, &e.lin.f_true),
+            Driver::Lm(e) => (&e.x, e.cost, &e.lin.f_true),
         }
     }
 
     /// `(nfev, njev, optimality)`.
     pub(crate) fn counts(&self) -> (usize, usize, f64) {
         match self {
-            Driver::Trf(e) => (e.nfev, e.njev, e.g_norm),
-            Driver::Lm(e) => (e.nfev, e.njev, e.g_norm),
+            Driver::Trf(e) => (e.nfev, e.lin.njev, e.g_norm),
+            Driver::Lm(e) => (e.nfev, e.lin.njev, e.g_norm),
         }
     }
 
@@ -137,20 +137,13 @@ pub(crate) struct Engine {
     max_nfev: usize,
     loss: Loss,
     f_scale: f64,
-    scheme: FiniteDiff,
-    analytic: bool,
     jac_scale: bool,
 
     pub(crate) x: Vec<f64>,
     x_new: Vec<f64>,
-    /// Residuals at x, loss-scaled (equal to `f_true` for the linear loss).
-    f: Vec<f64>,
-    pub(crate) f_true: Vec<f64>,
+    /// Residuals and Jacobian at x.
+    pub(crate) lin: Linearization,
     f_new: Vec<f64>,
-    /// Jacobian at x, row-major, loss-scaled.
-    jac: Vec<f64>,
-    /// Unscaled Jacobian at x (robust losses only; else empty).
-    jac_true: Vec<f64>,
     g: Vec<f64>,
     scale: Vec<f64>,
     scale_inv: Vec<f64>,
@@ -164,7 +157,6 @@ pub(crate) struct Engine {
     step_h: Vec<f64>,
     scratch: Scratch,
     svd: Svd,
-    fd: FdWork,
 
     delta: f64,
     alpha: f64,
@@ -172,8 +164,6 @@ pub(crate) struct Engine {
     pub(crate) initial_cost: f64,
     pub(crate) g_norm: f64,
     pub(crate) nfev: usize,
-    pub(crate) njev: usize,
-    pub(crate) nfev_jac: usize,
     pub(crate) iteration: usize,
     pub(crate) status: Option<Status>,
 }
@@ -288,7 +278,6 @@ impl Engine {
             make_strictly_feasible(&mut x, &lb, &ub, 1e-10);
         }
         let rows = if bounded { m + n } else { m.max(n) };
-        let robust = options.loss != Loss::Linear;
         let (scale, jac_scale) = match &options.x_scale {
             XScale::Fixed(s) if s.is_empty() => (vec![1.0; n], false),
             XScale::Fixed(s) => (s.clone(), false),
@@ -307,15 +296,10 @@ impl Engine {
             max_nfev: options.max_nfev.unwrap_or(100 * n),
             loss: options.loss,
             f_scale: options.f_scale,
-            scheme: options.jac,
-            analytic: false,
             jac_scale,
             x_new: vec![0.0; n],
-            f: vec![0.0; m],
-            f_true: vec![0.0; m],
+            lin: Linearization::new(m, n, options),
             f_new: vec![0.0; m],
-            jac: vec![0.0; m * n],
-            jac_true: if robust { vec![0.0; m * n] } else { Vec::new() },
             g: vec![0.0; n],
             scale,
             scale_inv,
@@ -336,30 +320,26 @@ impl Engine {
                 hits: vec![0; n],
             },
             svd: Svd::new(rows, n),
-            fd: FdWork::new(m, n),
             delta: 1.0,
             alpha: 0.0,
             cost: 0.0,
             initial_cost: 0.0,
             g_norm: f64::INFINITY,
             nfev: 0,
-            njev: 0,
-            nfev_jac: 0,
             iteration: 0,
             status: None,
             x,
         };
-        problem.residuals(&e.x, &mut e.f_true);
+        problem.residuals(&e.x, &mut e.lin.f_true);
         e.nfev = 1;
-        if let Some(index) = e.f_true.iter().position(|v| !v.is_finite()) {
+        if let Some(index) = e.lin.f_true.iter().position(|v| !v.is_finite()) {
             return Err(Error::NonFiniteResidual {
                 index,
-                value: e.f_true[index],
+                value: e.lin.f_true[index],
             });
         }
         // Ask once whether an analytic Jacobian exists.
-        let target = if robust { &mut e.jac_true } else { &mut e.jac };
-        e.analytic = problem.jacobian(&e.x, target);
+        e.lin.start(problem, &e.x);
         e.update_jacobian(problem, true)?;
         e.initial_cost = e.cost;
 
@@ -394,45 +374,18 @@ impl Engine {
     /// called), apply the loss scaling, and update cost, gradient and Jacobian scaling.
     fn update_jacobian<P: Problem + ?Sized>(&mut self, problem: &mut P, first: bool) -> Result<()> {
         let (m, n) = (self.m, self.n);
-        let robust = self.loss != Loss::Linear;
-        {
-            let target = if robust {
-                &mut self.jac_true
-            } else {
-                &mut self.jac
-            };
-            if self.analytic {
-                if !first {
-                    problem.jacobian(&self.x, target);
-                }
-            } else {
-                self.nfev_jac += fd::jacobian(
-                    problem,
-                    self.scheme,
-                    &self.x,
-                    &self.f_true,
-                    &self.lb,
-                    &self.ub,
-                    &mut self.fd,
-                    target,
-                );
-            }
-            self.njev += 1;
-            check_jacobian(target, n, self.iteration)?;
-        }
-        self.f.copy_from_slice(&self.f_true);
-        if robust {
-            self.jac.copy_from_slice(&self.jac_true);
-            self.cost =
-                loss::scale_for_robust_loss(self.loss, self.f_scale, &mut self.f, &mut self.jac, n);
-        } else {
-            self.cost = loss::cost(Loss::Linear, 1.0, &self.f);
-        }
+        self.cost = self.lin.update(
+            problem,
+            &self.x,
+            (&self.lb, &self.ub),
+            first,
+            self.iteration,
+        )?;
         // g = J^T f
         self.g.iter_mut().for_each(|v| *v = 0.0);
         for i in 0..m {
-            let fi = self.f[i];
-            for (gj, jij) in self.g.iter_mut().zip(&self.jac[i * n..(i + 1) * n]) {
+            let fi = self.lin.f[i];
+            for (gj, jij) in self.g.iter_mut().zip(&self.lin.jac[i * n..(i + 1) * n]) {
                 *gj += jij * fi;
             }
         }
@@ -450,7 +403,7 @@ impl Engine {
             // (scipy's compute_jac_scale).
             self.step.iter_mut().for_each(|v| *v = 0.0);
             for i in 0..m {
-                for (c, jij) in self.step.iter_mut().zip(&self.jac[i * n..(i + 1) * n]) {
+                for (c, jij) in self.step.iter_mut().zip(&self.lin.jac[i * n..(i + 1) * n]) {
                     *c += jij * jij;
                 }
             }
@@ -530,12 +483,12 @@ impl Engine {
             }
         }
         for i in 0..m {
-            let row = &self.jac[i * n..(i + 1) * n];
+            let row = &self.lin.jac[i * n..(i + 1) * n];
             for j in 0..n {
                 self.svd.a[j * rows + i] = row[j] * self.d[j];
             }
         }
-        self.svd.f[..m].copy_from_slice(&self.f);
+        self.svd.f[..m].copy_from_slice(&self.lin.f);
         self.svd.f[m..].iter_mut().for_each(|v| *v = 0.0);
         self.svd.factor();
 
@@ -644,7 +597,7 @@ impl Engine {
         }
         if actual_reduction > 0.0 {
             std::mem::swap(&mut self.x, &mut self.x_new);
-            std::mem::swap(&mut self.f_true, &mut self.f_new);
+            std::mem::swap(&mut self.lin.f_true, &mut self.f_new);
             self.cost = cost_new;
             self.update_jacobian(problem, false)?;
         }
@@ -659,17 +612,18 @@ impl Engine {
         if self.bounded {
             find_active(&self.x, &self.lb, &self.ub, self.xtol, &mut active_mask);
         }
-        let robust = self.loss != Loss::Linear;
+        let (nfev_jac, njev) = (self.lin.nfev_jac, self.lin.njev);
+        let (residuals, jacobian) = self.lin.into_parts();
         Report {
             x: self.x,
             cost: self.cost,
-            residuals: self.f_true,
-            jacobian: if robust { self.jac_true } else { self.jac },
+            residuals,
+            jacobian,
             optimality: self.g_norm,
             active_mask,
             nfev: self.nfev,
-            nfev_jac: self.nfev_jac,
-            njev: self.njev,
+            nfev_jac,
+            njev,
             iterations: self.iteration,
             status: self.status.unwrap_or(Status::MaxNfev {
                 max_nfev: self.max_nfev,
