@@ -19,7 +19,7 @@ use crate::loss;
 use crate::options::{Loss, Options, XScale};
 use crate::problem::Problem;
 use crate::report::{Report, Status};
-use crate::solver::validate_inputs;
+use crate::solver::{step_status, validate_inputs};
 use crate::subproblem::norm;
 use numeric::dot;
 
@@ -552,26 +552,14 @@ impl LmEngine {
                 self.delta = 2.0 * pnorm;
                 self.par *= 0.5;
             }
-            let ftol_ok = actual_reduction < self.ftol * self.cost && ratio > 0.25;
-            let xtol_ok = step_norm < threshold;
-            let reduction = actual_reduction / self.cost;
-            self.status = match (ftol_ok, xtol_ok) {
-                (true, true) => Some(Status::FtolXtol {
-                    reduction,
-                    ftol: self.ftol,
-                    step_norm,
-                    threshold,
-                }),
-                (true, false) => Some(Status::Ftol {
-                    reduction,
-                    ftol: self.ftol,
-                }),
-                (false, true) => Some(Status::Xtol {
-                    step_norm,
-                    threshold,
-                }),
-                (false, false) => None,
-            };
+            self.status = step_status(
+                actual_reduction,
+                self.cost,
+                ratio,
+                self.ftol,
+                step_norm,
+                threshold,
+            );
             if self.status.is_some() {
                 break;
             }

@@ -241,6 +241,37 @@ pub(crate) fn validate_inputs(
 }
 
 /// A non-finite Jacobian entry is an error naming its position.
+/// The tolerance tests after a trial step (both engines): `ftol` on the cost reduction
+/// `actual_reduction` relative to `cost` of a good step (ratio of actual to predicted
+/// reduction above 0.25), `xtol` on the step length against
+/// `threshold = xtol (xtol + ||x||)`.
+pub(crate) fn step_status(
+    actual_reduction: f64,
+    cost: f64,
+    ratio: f64,
+    ftol: f64,
+    step_norm: f64,
+    threshold: f64,
+) -> Option<Status> {
+    let ftol_ok = actual_reduction < ftol * cost && ratio > 0.25;
+    let xtol_ok = step_norm < threshold;
+    let reduction = actual_reduction / cost;
+    match (ftol_ok, xtol_ok) {
+        (true, true) => Some(Status::FtolXtol {
+            reduction,
+            ftol,
+            step_norm,
+            threshold,
+        }),
+        (true, false) => Some(Status::Ftol { reduction, ftol }),
+        (false, true) => Some(Status::Xtol {
+            step_norm,
+            threshold,
+        }),
+        (false, false) => None,
+    }
+}
+
 pub(crate) fn check_jacobian(jac: &[f64], n: usize, iteration: usize) -> Result<()> {
     // A NaN or an infinity makes the sum of squares non-finite, and the sum is a few
     // vectorised operations per entry; only then (or when finite entries beyond 1e154
@@ -566,27 +597,15 @@ impl Engine {
                 delta_new *= 2.0;
             }
             let step_norm = norm(&self.step);
-            let ftol_ok = actual_reduction < self.ftol * self.cost && ratio > 0.25;
             let threshold = self.xtol * (self.xtol + x_norm);
-            let xtol_ok = step_norm < threshold;
-            let reduction = actual_reduction / self.cost;
-            self.status = match (ftol_ok, xtol_ok) {
-                (true, true) => Some(Status::FtolXtol {
-                    reduction,
-                    ftol: self.ftol,
-                    step_norm,
-                    threshold,
-                }),
-                (true, false) => Some(Status::Ftol {
-                    reduction,
-                    ftol: self.ftol,
-                }),
-                (false, true) => Some(Status::Xtol {
-                    step_norm,
-                    threshold,
-                }),
-                (false, false) => None,
-            };
+            self.status = step_status(
+                actual_reduction,
+                self.cost,
+                ratio,
+                self.ftol,
+                step_norm,
+                threshold,
+            );
             if self.status.is_some() {
                 break;
             }
