@@ -19,7 +19,7 @@ use crate::loss;
 use crate::options::{Loss, Options, XScale};
 use crate::problem::Problem;
 use crate::report::{Report, Status};
-use crate::solver::{step_status, validate_inputs};
+use crate::solver::{optimality_status, step_status, validate_inputs};
 use crate::subproblem::norm;
 use numeric::dot;
 
@@ -466,16 +466,13 @@ impl LmEngine {
 
     fn check_optimality(&mut self) {
         self.g_norm = self.g.iter().map(|g| g.abs()).fold(0.0, f64::max);
-        if self.g_norm < self.gtol || self.g_norm == 0.0 {
-            self.status = Some(Status::Gtol {
-                optimality: self.g_norm,
-                gtol: self.gtol,
-            });
-        } else if self.status.is_none() && self.nfev >= self.max_nfev {
-            self.status = Some(Status::MaxNfev {
-                max_nfev: self.max_nfev,
-            });
-        }
+        self.status = optimality_status(
+            self.g_norm,
+            self.gtol,
+            self.nfev,
+            self.max_nfev,
+            self.status.take(),
+        );
     }
 
     /// One outer iteration: trial steps with a shrinking radius until one reduces the

@@ -241,6 +241,28 @@ pub(crate) fn validate_inputs(
 }
 
 /// A non-finite Jacobian entry is an error naming its position.
+/// The tests at a new iterate (both engines): `gtol` on the first-order optimality
+/// `g_norm` (a zero gradient always stops), else the evaluation budget, unless a step test
+/// already set `status`.
+pub(crate) fn optimality_status(
+    g_norm: f64,
+    gtol: f64,
+    nfev: usize,
+    max_nfev: usize,
+    status: Option<Status>,
+) -> Option<Status> {
+    if g_norm < gtol || g_norm == 0.0 {
+        Some(Status::Gtol {
+            optimality: g_norm,
+            gtol,
+        })
+    } else if status.is_none() && nfev >= max_nfev {
+        Some(Status::MaxNfev { max_nfev })
+    } else {
+        status
+    }
+}
+
 /// The tolerance tests after a trial step (both engines): `ftol` on the cost reduction
 /// `actual_reduction` relative to `cost` of a good step (ratio of actual to predicted
 /// reduction above 0.25), `xtol` on the step length against
@@ -471,16 +493,13 @@ impl Engine {
         } else {
             self.g.iter().map(|g| g.abs()).fold(0.0, f64::max)
         };
-        if self.g_norm < self.gtol || self.g_norm == 0.0 {
-            self.status = Some(Status::Gtol {
-                optimality: self.g_norm,
-                gtol: self.gtol,
-            });
-        } else if self.status.is_none() && self.nfev >= self.max_nfev {
-            self.status = Some(Status::MaxNfev {
-                max_nfev: self.max_nfev,
-            });
-        }
+        self.status = optimality_status(
+            self.g_norm,
+            self.gtol,
+            self.nfev,
+            self.max_nfev,
+            self.status.take(),
+        );
     }
 
     /// One outer iteration: build the model at `x`, then try steps (shrinking the radius)
