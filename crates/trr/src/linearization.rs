@@ -51,15 +51,24 @@ impl Linearization {
         self.loss != Loss::Linear
     }
 
-    /// At the start, with `f_true` evaluated at `x`: ask the problem for its Jacobian
-    /// (whether it has one decides analytic or finite differences from then on).
-    pub(crate) fn start<P: Problem + ?Sized>(&mut self, problem: &mut P, x: &[f64]) {
+    /// At the start: the residuals at `x` (a non-finite one is an error naming it), then
+    /// the problem's Jacobian (whether it has one decides analytic or finite differences
+    /// from then on). One residual evaluation.
+    pub(crate) fn start<P: Problem + ?Sized>(&mut self, problem: &mut P, x: &[f64]) -> Result<()> {
+        problem.residuals(x, &mut self.f_true);
+        if let Some(index) = self.f_true.iter().position(|v| !v.is_finite()) {
+            return Err(crate::Error::NonFiniteResidual {
+                index,
+                value: self.f_true[index],
+            });
+        }
         let target = if self.robust() {
             &mut self.jac_true
         } else {
             &mut self.jac
         };
         self.analytic = problem.jacobian(x, target);
+        Ok(())
     }
 
     /// The Jacobian at `x` (unless `first`, when [`Self::start`] has just evaluated it),

@@ -161,15 +161,8 @@ impl LmEngine {
             iteration: 0,
             status: None,
         };
-        problem.residuals(&e.x, &mut e.lin.f_true);
+        e.lin.start(problem, &e.x)?;
         e.nfev = 1;
-        if let Some(index) = e.lin.f_true.iter().position(|v| !v.is_finite()) {
-            return Err(crate::Error::NonFiniteResidual {
-                index,
-                value: e.lin.f_true[index],
-            });
-        }
-        e.lin.start(problem, &e.x);
         e.update_jacobian(problem, true)?;
         e.initial_cost = e.cost;
         let dx: f64 =

@@ -383,16 +383,8 @@ impl Engine {
             status: None,
             x,
         };
-        problem.residuals(&e.x, &mut e.lin.f_true);
+        e.lin.start(problem, &e.x)?;
         e.nfev = 1;
-        if let Some(index) = e.lin.f_true.iter().position(|v| !v.is_finite()) {
-            return Err(Error::NonFiniteResidual {
-                index,
-                value: e.lin.f_true[index],
-            });
-        }
-        // Ask once whether an analytic Jacobian exists.
-        e.lin.start(problem, &e.x);
         e.update_jacobian(problem, true)?;
         e.initial_cost = e.cost;
 
