@@ -752,19 +752,12 @@ impl Sqp {
         for i in 0..min {
             compl = compl.max((self.cur.lam_in[i] * self.cin[i]).abs());
         }
-        for j in 0..n {
-            let l = self.cur.lam_b[j];
-            let gap = if l > 0.0 {
-                self.x[j] - self.lo[j]
-            } else if l < 0.0 {
-                self.hi[j] - self.x[j]
-            } else {
-                0.0
-            };
-            if gap.is_finite() {
-                compl = compl.max((l * gap).abs());
-            }
-        }
+        compl = compl.max(bound_complementarity(
+            &self.cur.lam_b,
+            &self.x,
+            &self.lo,
+            &self.hi,
+        ));
         self.cur.kkt = stat.max(compl);
         self.cur.valid = true;
     }
@@ -885,19 +878,9 @@ impl Sqp {
                 compl = compl.max((ls.lam_in[i] * self.cin[i]).abs());
             }
         }
-        for j in 0..n {
-            let l = ls.lam_b[j];
-            let gap = if l > 0.0 {
-                self.x[j] - self.lo[j]
-            } else if l < 0.0 {
-                self.hi[j] - self.x[j]
-            } else {
-                0.0
-            };
-            if gap.is_finite() {
-                compl = compl.max((l * gap).abs());
-            }
-        }
+        compl = compl.max(bound_complementarity(
+            &ls.lam_b, &self.x, &self.lo, &self.hi,
+        ));
         Some(stat.max(compl))
     }
 
@@ -1236,4 +1219,23 @@ impl Sqp {
             self.qcin[..min * n].copy_from_slice(&self.fd_jac[(1 + meq) * n..]);
         }
     }
+}
+
+/// The largest `|lambda_j (x_j - bound_j)|` over the bounds, with each multiplier's sign
+/// choosing its bound (positive: lower, negative: upper; an infinite gap counts 0).
+fn bound_complementarity(lam_b: &[f64], x: &[f64], lo: &[f64], hi: &[f64]) -> f64 {
+    let mut compl = 0.0f64;
+    for (j, &l) in lam_b.iter().enumerate() {
+        let gap = if l > 0.0 {
+            x[j] - lo[j]
+        } else if l < 0.0 {
+            hi[j] - x[j]
+        } else {
+            0.0
+        };
+        if gap.is_finite() {
+            compl = compl.max((l * gap).abs());
+        }
+    }
+    compl
 }
