@@ -185,6 +185,22 @@ pub enum Algorithm {
 }
 
 named_enum!(Algorithm, "algorithm", [Algorithm::Auto => "auto", Algorithm::Trf => "trf", Algorithm::Lm => "lm"]);
+
+/// How Method I scales its variables (`x_scale`): the trust region is a ball in the scaled
+/// variables.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum XScaleName {
+    /// By the Jacobian's column norms, updated to their running maximum (Moré's scaling,
+    /// MINPACK `mode = 1`, scipy's `x_scale = 'jac'`): the default
+    /// (crate::method_i::METHOD_I_X_SCALE says why).
+    #[default]
+    Jacobian,
+    /// The parameters' raw units (scipy's `x_scale = 1`, MATLAB's default).
+    Unit,
+}
+
+named_enum!(XScaleName, "x_scale", [XScaleName::Jacobian => "jacobian", XScaleName::Unit => "unit"]);
 named_enum!(Start, "start", [Start::Trr => "trr", Start::Naive => "naive"]);
 named_enum!(FieldStage, "stage", [
     FieldStage::Ellipsoid => "ellipsoid",
@@ -254,6 +270,9 @@ pub struct TrrSpec {
     /// Least-squares algorithm.
     #[serde(default)]
     pub algorithm: Algorithm,
+    /// Variable scaling of the solver.
+    #[serde(default)]
+    pub x_scale: XScaleName,
     /// Robust loss.
     #[serde(default)]
     pub loss: LossName,
@@ -517,6 +536,7 @@ impl TrrSpec {
             objective,
             param,
             algorithm: Algorithm::Auto,
+            x_scale: XScaleName::Jacobian,
             loss: LossName::Linear,
             f_scale_deg: DEFAULT_F_SCALE_DEG,
             tol: None,
@@ -535,7 +555,10 @@ impl TrrSpec {
 
     /// The trr options this spec asks for.
     pub fn options(&self) -> Result<trr::Options> {
-        let mut o = trr::Options::default().x_scale(crate::method_i::METHOD_I_X_SCALE);
+        let mut o = trr::Options::default().x_scale(match self.x_scale {
+            XScaleName::Jacobian => crate::method_i::METHOD_I_X_SCALE,
+            XScaleName::Unit => trr::XScale::default(),
+        });
         if let Some(t) = self.tol {
             o = o.tol(t);
         }

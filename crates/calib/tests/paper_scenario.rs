@@ -394,6 +394,30 @@ fn method_i_converges_on_axis_aligned_stands_and_names_what_they_leave_weak() {
             fit.report.identifiability.unwrap()
         };
         let (id_six, id_random) = (fit(&six), fit(&random));
+        if seed == 0 {
+            // in the parameters' raw units the same solve creeps to its budget
+            let tilt = six
+                .stand(Set::Tilt, Role::Train, 24, seed, true)
+                .unwrap()
+                .observations();
+            let unit = calib::TrrSpec {
+                x_scale: calib::spec::XScaleName::Unit,
+                ..calib::TrrSpec::new(Objective::Tilt, Parameterisation::Symmetric)
+            };
+            let fit = calib::MethodSpec::Trr(unit)
+                .build(&calib::Site::default())
+                .unwrap()
+                .fit(&FitData {
+                    tilt: &tilt,
+                    azimuth: &[],
+                })
+                .unwrap();
+            assert!(
+                !fit.report.success(),
+                "unit scaling: {}",
+                fit.report.status_line()
+            );
+        }
         assert!(
             weakest(&id_six) < weakest(&id_random) / 30.0,
             "seed {seed}: {} vs {}",

@@ -106,6 +106,10 @@ pub struct MethodFlags {
     /// bounded), trf (Trust-Region-Reflective, the paper's), lm.
     #[cfg_attr(feature = "cli", arg(long, value_parser = parse::<calib::spec::Algorithm>))]
     pub algorithm: Option<calib::spec::Algorithm>,
+    /// Variable scaling of Method I's solver: jacobian (Moré's, the default) or unit (the
+    /// parameters' raw units).
+    #[cfg_attr(feature = "cli", arg(long, value_parser = parse::<calib::spec::XScaleName>))]
+    pub x_scale: Option<calib::spec::XScaleName>,
     /// Robust loss of Method I: linear, soft-l1, huber, cauchy.
     #[cfg_attr(feature = "cli", arg(long, value_parser = parse::<calib::spec::LossName>))]
     pub loss: Option<calib::spec::LossName>,
@@ -203,6 +207,7 @@ impl MethodFlags {
         put("objective", s(self.objective.map(|o| o.name().into())));
         put("param", s(self.param.map(|p| p.name().into())));
         put("algorithm", s(self.algorithm.map(|l| l.name().into())));
+        put("x_scale", s(self.x_scale.map(|l| l.name().into())));
         put("loss", s(self.loss.map(|l| l.name().into())));
         put("f_scale_deg", self.f_scale_deg.map(toml::Value::Float));
         put("tol", self.tol.map(toml::Value::Float));

@@ -58,6 +58,20 @@ fn toml_and_flags_give_the_same_plan_for_every_method_and_objective() {
         plan_of(toml).unwrap().methods.remove(0),
         MethodPlan::from_flags(&flags).unwrap()
     );
+    let toml = "[[methods]]\nmethod = \"trr\"\nx_scale = \"unit\"\nalgorithm = \"lm\"\n";
+    let flags = MethodFlags {
+        method: Some(MethodKind::Trr),
+        x_scale: Some(calib::spec::XScaleName::Unit),
+        algorithm: Some(calib::spec::Algorithm::Lm),
+        ..MethodFlags::default()
+    };
+    assert_eq!(
+        plan_of(toml).unwrap().methods.remove(0),
+        MethodPlan::from_flags(&flags).unwrap()
+    );
+    // Method II has no x_scale of its own (its Method I start uses the default)
+    let e = plan_of("[[methods]]\nmethod = \"sqp\"\nx_scale = \"unit\"\n").unwrap_err();
+    assert!(e.contains("x_scale"), "{e}");
     // the robust-loss scale is in degrees through both doors, with one default
     let t = plan_of("[[methods]]\nmethod = \"trr\"\nloss = \"soft-l1\"\n").unwrap();
     let calib::MethodSpec::Trr(s) = &t.methods[0].spec else {
