@@ -102,9 +102,13 @@ pub fn stand_shots(obs: &[Observation], tol_deg: f64) -> Vec<Shot> {
         .collect()
 }
 
-/// The shortest-arc rotation that takes the unit vector `p` to the probe z axis.
+/// The shortest-arc rotation that takes the unit vector `p` to the probe z axis (for `p`
+/// opposite to z, where every half turn about a horizontal axis is shortest: the one about
+/// x).
 fn to_probe_axis(p: &Vector3<f64>) -> Matrix3<f64> {
-    Rotation3::rotation_between(p, &Vector3::z()).map_or_else(Matrix3::identity, |r| *r.matrix())
+    let r = Rotation3::rotation_between(p, &Vector3::z())
+        .unwrap_or_else(|| Rotation3::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
+    *r.matrix()
 }
 
 impl FieldMethod {
@@ -291,5 +295,30 @@ impl Method for FieldMethod {
                 warnings,
             },
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every unit axis, the opposite of z included (where no shortest arc is unique), is
+    /// turned onto z by a rotation. Tolerance 1e-7: next to the opposite of z the arc's
+    /// angle comes from an arccosine of a dot product within rounding of -1, good to about
+    /// sqrt(2 eps) = 2e-8; elsewhere the error is a few ulp.
+    #[test]
+    fn to_probe_axis_turns_every_axis_onto_z() {
+        for p in [
+            Vector3::z(),
+            -Vector3::z(),
+            Vector3::x(),
+            Vector3::new(0.01, -0.02, 1.0).normalize(),
+            Vector3::new(1e-9, 0.0, -1.0).normalize(),
+        ] {
+            let r = to_probe_axis(&p);
+            assert!((r * p - Vector3::z()).norm() < 1e-7, "{p:?}");
+            assert!((r * r.transpose() - Matrix3::identity()).norm() < 1e-12);
+            assert!((r.determinant() - 1.0).abs() < 1e-12);
+        }
     }
 }
