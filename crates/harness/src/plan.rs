@@ -3,9 +3,10 @@
 //! agree on every key, unit and default.
 
 use crate::error::{Error, Result};
+use crate::shots::ShotsMethod;
 use calib::{MethodSpec, Site};
 use serde::{Deserialize, Serialize};
-use simulator::Scenario;
+use simulator::{Scenario, ShotsPattern};
 use std::path::Path;
 
 /// The most Monte-Carlo trials per cell a plan may ask for. Every trial keeps a record per
@@ -248,23 +249,50 @@ impl MethodFlags {
     }
 }
 
-/// An experiment as written in `experiments/NAME.toml`, before validation.
+/// An experiment as written in `experiments/NAME.toml`, before validation. One document
+/// for both kinds of trial: a `[shots]` table (or `kind = "shots"`) makes it a shots
+/// experiment, otherwise it is a stand experiment.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Document {
     name: String,
     #[serde(default)]
     description: String,
+    #[serde(default)]
+    kind: Option<KindName>,
     #[serde(default = "default_seed")]
     seed: u64,
     #[serde(default = "default_trials")]
     trials: usize,
     #[serde(default)]
-    scenario: Scenario,
+    scenario: Option<Scenario>,
+    #[serde(default)]
+    shots: Option<ShotsPattern>,
+    #[serde(default)]
+    stand: Option<bool>,
     #[serde(default)]
     methods: Vec<toml::Table>,
     #[serde(default)]
     sweep: Option<Sweep>,
+}
+
+/// The kind of trial an experiment runs, as the `kind` key names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum KindName {
+    Stand,
+    Shots,
+}
+
+impl Document {
+    /// The kind: `kind` when given, else shots when there is a `[shots]` table.
+    fn kind(&self) -> KindName {
+        self.kind.unwrap_or(if self.shots.is_some() {
+            KindName::Shots
+        } else {
+            KindName::Stand
+        })
+    }
 }
 
 fn default_seed() -> u64 {
@@ -291,12 +319,38 @@ pub struct Plan {
     pub methods: Vec<MethodPlan>,
     /// The sweep axes (absent: one cell, the base scenario).
     pub sweep: Option<Sweep>,
+    /// What a trial simulates and scores: a stand (the `methods` above) or a device's
+    /// shots (its own methods and references).
+    pub kind: Kind,
     /// The cells (derived from the scenario and the sweep).
     #[serde(skip)]
     pub cells: Vec<Cell>,
     /// Where the plan came from (a file, or `command line`), for messages.
     #[serde(skip)]
     pub source: String,
+}
+
+/// What one trial of a plan simulates and scores.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum Kind {
+    /// A calibration stand: the plan's methods fitted to simulated stand data, their
+    /// errors on noisy and clean test sets ([`crate::TrialRecord`]).
+    Stand,
+    /// A device's reference-free shots: the shots methods scored by leave-one-out against
+    /// the noise floor and the same device calibrated on a stand ([`crate::ShotsRecord`]).
+    Shots(ShotsPlan),
+}
+
+/// The part of a shots experiment a stand experiment does not have.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ShotsPlan {
+    /// How the base cell's shots are taken (`[shots]`).
+    pub pattern: ShotsPattern,
+    /// The shots calibrations compared (`[[methods]]`).
+    pub methods: Vec<ShotsMethod>,
+    /// Whether the stand comparison runs (the same seed's stand, Method I joint and the
+    /// vector calibration, applied to the shots).
+    pub stand: bool,
 }
 
 /// Builds a [`Plan`] from an experiment TOML, with the command line's overrides.
@@ -334,7 +388,10 @@ impl PlanBuilder {
                 description: String::new(),
                 seed: default_seed(),
                 trials: default_trials(),
-                scenario: Scenario::default(),
+                kind: None,
+                scenario: None,
+                shots: None,
+                stand: None,
                 methods: Vec::new(),
                 sweep: None,
             },
@@ -382,19 +439,25 @@ impl PlanBuilder {
                 d.trials
             )));
         }
-        let mut methods: Vec<MethodPlan> = Vec::with_capacity(d.methods.len());
-        for (i, t) in d.methods.iter().enumerate() {
-            let m =
-                MethodPlan::from_table(t.clone(), &format!("methods[{i}]")).map_err(&invalid)?;
-            if let Some(j) = methods.iter().position(|o| o.label == m.label) {
-                return Err(invalid(format!(
-                    "methods[{i}]: label `{}` is also the label of methods[{j}]: labels must be unique (they key the tables); give one a `label`",
-                    m.label
-                )));
+        let kind = d.kind();
+        if kind == KindName::Stand {
+            for (key, given) in [("[shots]", d.shots.is_some()), ("stand", d.stand.is_some())] {
+                if given {
+                    return Err(invalid(format!(
+                        "`{key}` belongs to a shots experiment, but this one has kind = \"stand\": remove it or set kind = \"shots\""
+                    )));
+                }
             }
-            methods.push(m);
         }
-        let cells = cells(&d.scenario, d.sweep.as_ref()).map_err(&invalid)?;
+        let scenario = d.scenario.clone().unwrap_or_else(|| match kind {
+            KindName::Stand => Scenario::default(),
+            KindName::Shots => Scenario::field_mems(),
+        });
+        let pattern = match kind {
+            KindName::Stand => None,
+            KindName::Shots => Some(d.shots.clone().unwrap_or_else(ShotsPattern::field_mems)),
+        };
+        let cells = cells(&scenario, pattern.as_ref(), d.sweep.as_ref()).map_err(&invalid)?;
         for cell in &cells {
             cell.scenario
                 .validate()
@@ -410,37 +473,73 @@ impl PlanBuilder {
                     )));
                 }
             }
-            for (i, m) in methods.iter().enumerate() {
-                let needed = m.spec.min_positions();
-                if cell.scenario.train_positions < needed {
-                    return Err(invalid(format!(
-                        "{}: scenario.train_positions = {} is fewer than the {needed} parameters of methods[{i}] ({})",
-                        cell.describe(),
-                        cell.scenario.train_positions,
-                        m.label
-                    )));
-                }
-                m.spec.build(&cell.site(false)).map_err(|e| {
-                    invalid(format!(
-                        "{}: methods[{i}] ({}): {e}",
-                        cell.describe(),
-                        m.label
-                    ))
-                })?;
-            }
         }
+        let (methods, kind) = match pattern {
+            None => (
+                stand_methods(&d.methods, &cells).map_err(&invalid)?,
+                Kind::Stand,
+            ),
+            Some(pattern) => {
+                let methods = crate::shots::methods(&d.methods, &cells).map_err(&invalid)?;
+                (
+                    Vec::new(),
+                    Kind::Shots(ShotsPlan {
+                        pattern,
+                        methods,
+                        stand: d.stand.unwrap_or(true),
+                    }),
+                )
+            }
+        };
         Ok(Plan {
             name: d.name.clone(),
             description: d.description.clone(),
             seed: d.seed,
             trials: d.trials,
-            scenario: d.scenario.clone(),
+            scenario,
             methods,
             sweep: d.sweep.clone(),
+            kind,
             cells,
             source: self.source,
         })
     }
+}
+
+/// The stand methods of a plan: each table through [`MethodPlan::from_table`], labels
+/// unique, and every method built for every cell.
+fn stand_methods(
+    tables: &[toml::Table],
+    cells: &[Cell],
+) -> std::result::Result<Vec<MethodPlan>, String> {
+    let mut methods: Vec<MethodPlan> = Vec::with_capacity(tables.len());
+    for (i, t) in tables.iter().enumerate() {
+        let m = MethodPlan::from_table(t.clone(), &format!("methods[{i}]"))?;
+        if let Some(j) = methods.iter().position(|o| o.label == m.label) {
+            return Err(format!(
+                "methods[{i}]: label `{}` is also the label of methods[{j}]: labels must be unique (they key the tables); give one a `label`",
+                m.label
+            ));
+        }
+        methods.push(m);
+    }
+    for cell in cells {
+        for (i, m) in methods.iter().enumerate() {
+            let needed = m.spec.min_positions();
+            if cell.scenario.train_positions < needed {
+                return Err(format!(
+                    "{}: scenario.train_positions = {} is fewer than the {needed} parameters of methods[{i}] ({})",
+                    cell.describe(),
+                    cell.scenario.train_positions,
+                    m.label
+                ));
+            }
+            m.spec
+                .build(&cell.site(false))
+                .map_err(|e| format!("{}: methods[{i}] ({}): {e}", cell.describe(), m.label))?;
+        }
+    }
+    Ok(methods)
 }
 
 impl Plan {
@@ -465,7 +564,13 @@ impl Plan {
             &self.methods,
             &self.sweep,
         );
-        let json = serde_json::to_string(&key).unwrap_or_default();
+        // a stand plan's key is unchanged from before there were two kinds, so its resume
+        // states stay valid
+        let json = match &self.kind {
+            Kind::Stand => serde_json::to_string(&key),
+            Kind::Shots(s) => serde_json::to_string(&(key, s)),
+        }
+        .unwrap_or_default();
         crate::stats::fnv1a(json.as_bytes())
     }
 
@@ -474,6 +579,23 @@ impl Plan {
     /// paired.
     pub fn trial_seed(&self, t: usize) -> u64 {
         simulator::derive_seed(self.seed, &[t as u64])
+    }
+
+    /// The rows of one trial, in record order: the stand methods' labels, or the shots
+    /// methods' followed by the references (noise floor, stand).
+    pub fn rows(&self) -> Vec<String> {
+        match &self.kind {
+            Kind::Stand => self.methods.iter().map(|m| m.label.clone()).collect(),
+            Kind::Shots(s) => s.rows(),
+        }
+    }
+
+    /// The shots part of a shots plan.
+    pub fn shots(&self) -> Option<&ShotsPlan> {
+        match &self.kind {
+            Kind::Shots(s) => Some(s),
+            Kind::Stand => None,
+        }
     }
 
     /// The axis labels of the sweep (empty without one).
@@ -566,9 +688,14 @@ impl Axis {
     }
 }
 
-/// The cells of a sweep (one cell, the base scenario, when there is no sweep).
+/// The cells of a sweep (one cell, the base, when there is no sweep).
+///
+/// One rule for axis keys, whatever the kind: a key that starts with `scenario.` or
+/// `shots.` moves that table; any other key is under `[scenario]` (`noise.sigma_g` is
+/// `scenario.noise.sigma_g`). A stand experiment has no `[shots]` to move.
 fn cells(
     base_scenario: &Scenario,
+    base_shots: Option<&ShotsPattern>,
     sweep: Option<&Sweep>,
 ) -> std::result::Result<Vec<Cell>, String> {
     let Some(sweep) = sweep else {
@@ -576,64 +703,101 @@ fn cells(
             index: 0,
             values: Vec::new(),
             scenario: base_scenario.clone(),
+            shots: base_shots.cloned(),
         }]);
     };
     if sweep.axes.is_empty() {
         return Err("sweep.axes is empty: give at least one axis or remove [sweep]".into());
     }
     for (a, axis) in sweep.axes.iter().enumerate() {
-        if axis.key_list().is_empty() {
+        let keys = axis.key_list();
+        if keys.is_empty() {
             return Err(format!("sweep.axes[{a}] needs `key` or `keys`"));
         }
         if axis.values.is_empty() {
             return Err(format!("sweep.axes[{a}] ({}) has no values", axis.label()));
         }
+        if base_shots.is_none()
+            && let Some(k) = keys.iter().find(|k| k.starts_with("shots."))
+        {
+            return Err(format!(
+                "sweep.axes[{a}]: key `{k}` moves [shots], but a stand experiment has no shots (keys move `scenario.` or, in a shots experiment, `shots.`)"
+            ));
+        }
     }
-    let combos = sweep.combinations();
-    let base = toml::Value::try_from(base_scenario)
-        .map_err(|e| format!("cannot represent the scenario: {e}"))?;
+    let to_value = |what: &str, v: std::result::Result<toml::Value, toml::ser::Error>| {
+        v.map_err(|e| format!("cannot represent the {what}: {e}"))
+    };
+    let base_scenario = to_value("scenario", toml::Value::try_from(base_scenario))?;
+    let base_shots = base_shots
+        .map(|s| to_value("shots", toml::Value::try_from(s)))
+        .transpose()?;
     let mut cells = Vec::new();
-    for (index, combo) in combos.into_iter().enumerate() {
-        let mut value = base.clone();
+    for (index, combo) in sweep.combinations().into_iter().enumerate() {
+        let mut scenario = base_scenario.clone();
+        let mut shots = base_shots.clone();
         let mut values = Vec::new();
         for (a, choice) in combo.iter().enumerate() {
             let axis = &sweep.axes[a];
             let Some(v) = choice else { continue };
             let val = &axis.values[*v];
             let keys = axis.key_list();
-            if keys.len() == 1 {
-                set_path(&mut value, &keys[0], val.clone(), "scenario.")
-                    .map_err(|e| format!("sweep.axes[{a}]: {e}"))?;
+            let pairs: Vec<(&String, &toml::Value)> = if keys.len() == 1 {
+                vec![(&keys[0], val)]
             } else {
                 let arr = val.as_array().filter(|a| a.len() == keys.len()).ok_or_else(|| {
-                        format!(
-                            "sweep.axes[{a}]: with {} keys each value must be an array of {} entries, got {val}",
-                            keys.len(),
-                            keys.len()
-                        )
-                    })?;
-                for (k, x) in keys.iter().zip(arr) {
-                    set_path(&mut value, k, x.clone(), "scenario.")
-                        .map_err(|e| format!("sweep.axes[{a}]: {e}"))?;
-                }
+                    format!(
+                        "sweep.axes[{a}]: with {} keys each value must be an array of {} entries, got {val}",
+                        keys.len(),
+                        keys.len()
+                    )
+                })?;
+                keys.iter().zip(arr).collect()
+            };
+            for (k, x) in pairs {
+                let (root, path, prefix) = match (k.strip_prefix("shots."), shots.as_mut()) {
+                    (Some(rest), Some(sh)) => (sh, rest, "shots."),
+                    _ => (
+                        &mut scenario,
+                        k.strip_prefix("scenario.").unwrap_or(k),
+                        "scenario.",
+                    ),
+                };
+                set_path(root, path, x.clone(), prefix)
+                    .map_err(|e| format!("sweep.axes[{a}]: {e}"))?;
             }
             values.push(AxisValue::of(a, axis, *v));
         }
-        let scenario: Scenario = value.try_into().map_err(|e: toml::de::Error| {
+        let context = || {
+            values
+                .iter()
+                .map(|v| format!("{} = {}", v.label, v.value))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let scenario: Scenario = scenario.try_into().map_err(|e: toml::de::Error| {
             format!(
-                "cell {index} ({}): {}",
-                values
-                    .iter()
-                    .map(|v| format!("{} = {}", v.label, v.value))
-                    .collect::<Vec<_>>()
-                    .join(", "),
+                "cell {index} ({}): scenario: {}",
+                context(),
                 e.to_string().trim_end()
             )
         })?;
+        let shots: Option<ShotsPattern> = shots
+            .map(|s| {
+                s.try_into().map_err(|e: toml::de::Error| {
+                    format!(
+                        "cell {index} ({}): shots: {}",
+                        context(),
+                        e.to_string().trim_end()
+                    )
+                })
+            })
+            .transpose()?;
         cells.push(Cell {
             index,
             values,
             scenario,
+            shots,
         });
     }
     Ok(cells)
@@ -705,6 +869,8 @@ pub struct Cell {
     pub values: Vec<AxisValue>,
     /// The scenario.
     pub scenario: Scenario,
+    /// How the device's shots are taken (shots experiments only).
+    pub shots: Option<ShotsPattern>,
 }
 
 /// An axis value of a cell.
@@ -771,7 +937,7 @@ impl Cell {
     /// `cell 3 (noise.sigma_g = 0.01)`.
     pub fn describe(&self) -> String {
         if self.values.is_empty() {
-            return format!("cell {} (base scenario)", self.index);
+            return format!("cell {} (base)", self.index);
         }
         format!(
             "cell {} ({})",

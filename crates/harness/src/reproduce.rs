@@ -672,7 +672,8 @@ fn fit_timings(methods: &[PreparedMethod], one: &[Outcome], run: &RunOutput) -> 
             }
         }
     }
-    crate::sweep::runner_timings(&mut t, methods, run);
+    let labels: Vec<String> = methods.iter().map(|m| m.label.clone()).collect();
+    crate::sweep::runner_timings(&mut t, &labels, run);
     t.to_csv().map_err(|cause| Error::Csv {
         what: "timings.csv".into(),
         cause,

@@ -9,13 +9,16 @@
 //! `resume` keeps exactly the cells whose manifest and file agree with this plan.
 
 use crate::error::{Error, Result};
-use crate::plan::Plan;
+use crate::plan::{Kind, Plan};
 use crate::progress::Progress;
 use crate::record::TrialRecord;
+use crate::shots::{ShotsRecord, ShotsTrials};
 use crate::stats::fnv1a;
-use crate::trial::{self, Buffers, CellMethods, Fitted, PhaseTimes};
+pub use crate::trial::PhaseTimes;
+use crate::trial::{self, Buffers, CellMethods, Fitted};
 use formats::atomic;
 use rayon::prelude::*;
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use simulator::{Simulator, Trial};
 use std::path::{Path, PathBuf};
@@ -74,10 +77,132 @@ pub struct CellTiming {
     pub wall_s: f64,
 }
 
+/// One kind of trial, as the runner sees it: how to run trial `t` of cell `c` into its
+/// records (one per row of [`Plan::rows`]), with per-worker buffers. The runner does the
+/// rest the same way for every kind: seeds, rayon, per-cell files, resume, shards,
+/// progress and timings.
+pub trait Trials: Sync {
+    /// One row of `trials.csv` (and of the per-cell resume files).
+    type Record: Record;
+    /// What a worker keeps between its trials.
+    type Buffers: Default + Send;
+    /// Run trial `trial` (seed `seed`) of cell `cell`: its records, in row order. `times`
+    /// and `per_row` (one slot per row) get the worker's thread seconds.
+    fn run_trial(
+        &self,
+        cell: usize,
+        trial: usize,
+        seed: u64,
+        buf: &mut Self::Buffers,
+        times: &mut PhaseTimes,
+        per_row: &mut [f64],
+    ) -> Vec<Self::Record>;
+}
+
+/// A record of the runner: one row of one trial, as the per-cell files, shards and the
+/// merge keep it.
+pub trait Record: Serialize + DeserializeOwned + Clone + Send + Sync {
+    /// Its cell.
+    fn cell(&self) -> usize;
+    /// Its trial.
+    fn trial(&self) -> usize;
+    /// Whether it is row `index` of the plan, labelled `label`.
+    fn is_row(&self, index: usize, label: &str) -> bool;
+}
+
+impl Record for TrialRecord {
+    fn cell(&self) -> usize {
+        self.cell
+    }
+    fn trial(&self) -> usize {
+        self.trial
+    }
+    fn is_row(&self, _: usize, label: &str) -> bool {
+        self.method == label
+    }
+}
+
+impl Record for ShotsRecord {
+    fn cell(&self) -> usize {
+        self.cell
+    }
+    fn trial(&self) -> usize {
+        self.trial
+    }
+    fn is_row(&self, index: usize, _: &str) -> bool {
+        self.row == index
+    }
+}
+
+/// The stand trials of a plan: every method fitted to the simulated stand and evaluated
+/// on its test sets.
+pub struct StandTrials<'a> {
+    plan: &'a Plan,
+    sims: Vec<Simulator>,
+    built: Vec<CellMethods>,
+}
+
+impl<'a> StandTrials<'a> {
+    /// Build the simulators and the methods of every cell.
+    pub fn new(plan: &'a Plan) -> Result<Self> {
+        Ok(Self {
+            plan,
+            sims: simulators(plan)?,
+            built: plan
+                .cells
+                .iter()
+                .map(|c| {
+                    CellMethods::build(&plan.methods, c, false).map_err(|e| Error::Invalid {
+                        file: plan.source.clone(),
+                        message: format!("{}: {e}", c.describe()),
+                    })
+                })
+                .collect::<Result<Vec<_>>>()?,
+        })
+    }
+}
+
+impl Trials for StandTrials<'_> {
+    type Record = TrialRecord;
+    type Buffers = Buffers;
+
+    fn run_trial(
+        &self,
+        c: usize,
+        t: usize,
+        seed: u64,
+        buf: &mut Buffers,
+        times: &mut PhaseTimes,
+        per_row: &mut [f64],
+    ) -> Vec<TrialRecord> {
+        let t0 = Instant::now();
+        buf.simulate(&self.sims[c], seed);
+        times.simulate = t0.elapsed().as_secs_f64();
+        let fits = buf.fit_all(&self.built[c], times, per_row);
+        fits.iter()
+            .zip(&self.plan.methods)
+            .map(|(f, m)| trial::record(c, t, seed, &m.label, f))
+            .collect()
+    }
+}
+
+/// A simulator per cell.
+pub(crate) fn simulators(plan: &Plan) -> Result<Vec<Simulator>> {
+    plan.cells
+        .iter()
+        .map(|c| {
+            Simulator::new(&c.scenario).map_err(|cause| Error::Simulator {
+                context: format!("{}: {}", plan.source, c.describe()),
+                cause,
+            })
+        })
+        .collect()
+}
+
 /// What a run produced.
-pub struct RunOutput {
-    /// One record per (cell, trial, method), in that order.
-    pub records: Vec<TrialRecord>,
+pub struct RunOutput<R = TrialRecord> {
+    /// One record per (cell, trial, row), in that order.
+    pub records: Vec<R>,
     /// The trials asked for in detail.
     pub details: Vec<Detail>,
     /// Per cell timings.
@@ -125,9 +250,10 @@ const CSV_PIECE: usize = 2048;
 /// Records as CSV text with a header (the columns are the record's fields). Large sets are
 /// written in pieces in parallel and joined: the same bytes as one writer (each piece
 /// but the first without the header), so the output does not depend on the thread count.
-pub fn records_csv<R>(records: &[R], what: &str) -> Result<Vec<u8>>
+pub fn records_csv<R, T>(records: &[R], what: &str) -> Result<Vec<u8>>
 where
-    R: std::borrow::Borrow<TrialRecord> + Sync,
+    R: std::borrow::Borrow<T> + Sync,
+    T: Serialize,
 {
     let piece = |rows: &[R], header: bool| -> Result<Vec<u8>> {
         let err = |cause| Error::Csv {
@@ -154,10 +280,10 @@ where
 }
 
 /// Parse records written by [`records_csv`].
-pub fn parse_records(bytes: &[u8], what: &str) -> Result<Vec<TrialRecord>> {
+pub fn parse_records<R: DeserializeOwned>(bytes: &[u8], what: &str) -> Result<Vec<R>> {
     csv::Reader::from_reader(bytes)
         .deserialize()
-        .collect::<std::result::Result<Vec<TrialRecord>, _>>()
+        .collect::<std::result::Result<Vec<R>, _>>()
         .map_err(|cause| Error::Csv {
             what: what.into(),
             cause,
@@ -165,13 +291,13 @@ pub fn parse_records(bytes: &[u8], what: &str) -> Result<Vec<TrialRecord>> {
 }
 
 /// A cell kept from an earlier run, if its manifest and records agree with the plan.
-fn load_cell(
+fn load_cell<R: DeserializeOwned>(
     dir: &Path,
-    plan: &Plan,
+    rows: usize,
     c: usize,
     fp: &str,
     trials: usize,
-) -> std::result::Result<Option<(Vec<TrialRecord>, CellTiming)>, PathBuf> {
+) -> std::result::Result<Option<(Vec<R>, CellTiming)>, PathBuf> {
     let mpath = cell_manifest(dir, c);
     let Ok(text) = std::fs::read_to_string(&mpath) else {
         return Ok(None);
@@ -179,7 +305,7 @@ fn load_cell(
     let m: CellManifest = serde_json::from_str(&text).map_err(|_| mpath.clone())?;
     let cpath = cell_csv(dir, c);
     let bytes = std::fs::read(&cpath).map_err(|_| cpath.clone())?;
-    let expected = trials * plan.methods.len();
+    let expected = trials * rows;
     if m.fingerprint != fp
         || m.cell != c
         || m.trials != trials
@@ -195,18 +321,141 @@ fn load_cell(
     Ok(Some((recs, m.timing)))
 }
 
-struct CellState {
-    rows: Mutex<Vec<Option<Vec<TrialRecord>>>>,
+struct CellState<R> {
+    rows: Mutex<Vec<Option<Vec<R>>>>,
     times: Mutex<(PhaseTimes, Vec<f64>)>,
     remaining: AtomicUsize,
     started: Mutex<Option<Instant>>,
 }
 
-/// Run a plan.
+/// Run a stand plan (its records are [`TrialRecord`]s; a shots plan runs through
+/// [`run_shots`], either through [`run_any`]).
 pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunOutput> {
+    if plan.shots().is_some() {
+        return Err(Error::Invalid {
+            file: plan.source.clone(),
+            message: "a shots experiment: its trials are scored by leave-one-out (run it with `incal sweep`)".into(),
+        });
+    }
+    let trials = StandTrials::new(plan)?;
+    let mut out = run_trials(plan, &trials, opts)?;
+    let n_methods = plan.methods.len();
+    for &(c, t) in &opts.detail {
+        let Some(cell) = plan.cells.get(c) else {
+            continue;
+        };
+        let methods =
+            CellMethods::build(&plan.methods, cell, true).map_err(|e| Error::Invalid {
+                file: plan.source.clone(),
+                message: format!("{}: {e}", cell.describe()),
+            })?;
+        let seed = plan.trial_seed(t);
+        let mut buf = Buffers::default();
+        buf.simulate(&trials.sims[c], seed);
+        let mut times = PhaseTimes::default();
+        let fits = buf.fit_all(&methods, &mut times, &mut vec![0.0; n_methods]);
+        let stand = buf.trial().cloned().ok_or_else(|| Error::Invalid {
+            file: plan.source.clone(),
+            message: "no trial was simulated".into(),
+        })?;
+        out.details.push(Detail {
+            cell: c,
+            trial: t,
+            seed,
+            stand,
+            fits,
+        });
+    }
+    Ok(out)
+}
+
+/// Run a shots plan.
+pub fn run_shots(plan: &Plan, opts: &RunOptions) -> Result<RunOutput<ShotsRecord>> {
+    let trials = ShotsTrials::new(plan)?;
+    run_trials(plan, &trials, opts)
+}
+
+/// The records of a run of either kind.
+pub enum AnyRun {
+    /// A stand plan's.
+    Stand(RunOutput),
+    /// A shots plan's.
+    Shots(RunOutput<ShotsRecord>),
+}
+
+impl AnyRun {
+    /// Cells kept from an earlier run.
+    pub fn resumed(&self) -> usize {
+        match self {
+            Self::Stand(r) => r.resumed,
+            Self::Shots(r) => r.resumed,
+        }
+    }
+
+    /// Cell files of an earlier run that did not match and were recomputed.
+    pub fn damaged(&self) -> &[PathBuf] {
+        match self {
+            Self::Stand(r) => &r.damaged,
+            Self::Shots(r) => &r.damaged,
+        }
+    }
+
+    /// Per cell timings.
+    pub fn timings(&self) -> &[CellTiming] {
+        match self {
+            Self::Stand(r) => &r.timings,
+            Self::Shots(r) => &r.timings,
+        }
+    }
+
+    /// Wall seconds of the Monte-Carlo loop and worker threads.
+    pub fn loop_and_threads(&self) -> (f64, usize) {
+        match self {
+            Self::Stand(r) => (r.loop_s, r.threads),
+            Self::Shots(r) => (r.loop_s, r.threads),
+        }
+    }
+
+    /// The records as CSV (the runner's columns).
+    pub fn records_csv(&self, what: &str) -> Result<Vec<u8>> {
+        match self {
+            Self::Stand(r) => records_csv::<_, TrialRecord>(&r.records, what),
+            Self::Shots(r) => records_csv::<_, ShotsRecord>(&r.records, what),
+        }
+    }
+
+    /// Records in all.
+    pub fn len(&self) -> usize {
+        match self {
+            Self::Stand(r) => r.records.len(),
+            Self::Shots(r) => r.records.len(),
+        }
+    }
+
+    /// No records.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// Run a plan of either kind.
+pub fn run_any(plan: &Plan, opts: &RunOptions) -> Result<AnyRun> {
+    Ok(match plan.kind {
+        Kind::Stand => AnyRun::Stand(run(plan, opts)?),
+        Kind::Shots(_) => AnyRun::Shots(run_shots(plan, opts)?),
+    })
+}
+
+/// The one Monte-Carlo loop: every (cell, trial) of the plan (of the shard) through
+/// `trials`, with the resume state of `opts`.
+pub fn run_trials<T: Trials>(
+    plan: &Plan,
+    trials: &T,
+    opts: &RunOptions,
+) -> Result<RunOutput<T::Record>> {
     faer::set_global_parallelism(faer::Par::Seq);
     let n_cells = plan.cells.len();
-    let n_methods = plan.methods.len();
+    let n_methods = plan.rows().len();
     let fp = match &opts.shard {
         Some(s) => format!("{:016x}", s.fingerprint(plan.fingerprint())),
         None => format!("{:016x}", plan.fingerprint()),
@@ -215,30 +464,8 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunOutput> {
     let counts: Vec<usize> = (0..n_cells)
         .map(|c| opts.shard.as_ref().map_or(plan.trials, |s| s.trials_in(c)))
         .collect();
-    let sims = plan
-        .cells
-        .iter()
-        .map(|c| {
-            Simulator::new(&c.scenario).map_err(|cause| Error::Simulator {
-                context: format!("{}: {}", plan.source, c.describe()),
-                cause,
-            })
-        })
-        .collect::<Result<Vec<_>>>()?;
-    let built = plan
-        .cells
-        .iter()
-        .map(|c| {
-            CellMethods::build(&plan.methods, c, false).map_err(|e| Error::Invalid {
-                file: plan.source.clone(),
-                message: format!("{}: {e}", c.describe()),
-            })
-        })
-        .collect::<Result<Vec<_>>>()?;
-
     // The resume state: check the folder first, so a bad location fails before any work.
-    let mut kept: Vec<Option<(Vec<TrialRecord>, CellTiming)>> =
-        (0..n_cells).map(|_| None).collect();
+    let mut kept: Vec<Option<(Vec<T::Record>, CellTiming)>> = (0..n_cells).map(|_| None).collect();
     let mut damaged = Vec::new();
     if let Some(dir) = &opts.state_dir {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
@@ -263,7 +490,7 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunOutput> {
                 if counts[c] == 0 {
                     continue;
                 }
-                match load_cell(dir, plan, c, &fp, counts[c]) {
+                match load_cell(dir, n_methods, c, &fp, counts[c]) {
                     Ok(v) => *k = v,
                     Err(p) => damaged.push(p),
                 }
@@ -292,7 +519,7 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunOutput> {
         .flat_map(|c| (0..plan.trials).map(move |t| (c, t)))
         .filter(|&(c, t)| opts.shard.as_ref().is_none_or(|s| s.contains(c, t)))
         .collect();
-    let state: Vec<CellState> = (0..n_cells)
+    let state: Vec<CellState<T::Record>> = (0..n_cells)
         .map(|c| CellState {
             rows: Mutex::new(vec![None; plan.trials]),
             times: Mutex::new((PhaseTimes::default(), vec![0.0; n_methods])),
@@ -308,7 +535,7 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunOutput> {
     let loop_start = Instant::now();
     let finished: Mutex<Vec<Option<CellTiming>>> = Mutex::new(vec![None; n_cells]);
     jobs.par_iter()
-        .for_each_init(Buffers::default, |buf, &(c, t)| {
+        .for_each_init(T::Buffers::default, |buf, &(c, t)| {
             if abort.load(Ordering::Relaxed) {
                 return;
             }
@@ -319,15 +546,7 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunOutput> {
             let seed = plan.trial_seed(t);
             let mut times = PhaseTimes::default();
             let mut per_method = vec![0.0; n_methods];
-            let t0 = Instant::now();
-            buf.simulate(&sims[c], seed);
-            times.simulate = t0.elapsed().as_secs_f64();
-            let fits = buf.fit_all(&built[c], &mut times, &mut per_method);
-            let rows: Vec<TrialRecord> = fits
-                .iter()
-                .zip(&plan.methods)
-                .map(|(f, m)| trial::record(c, t, seed, &m.label, f))
-                .collect();
+            let rows = trials.run_trial(c, t, seed, buf, &mut times, &mut per_method);
             if let Ok(mut tm) = st.times.lock() {
                 tm.0 += times;
                 for (a, b) in tm.1.iter_mut().zip(&per_method) {
@@ -388,36 +607,9 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunOutput> {
         }
     }
 
-    let mut details = Vec::new();
-    for &(c, t) in &opts.detail {
-        let Some(cell) = plan.cells.get(c) else {
-            continue;
-        };
-        let methods =
-            CellMethods::build(&plan.methods, cell, true).map_err(|e| Error::Invalid {
-                file: plan.source.clone(),
-                message: format!("{}: {e}", cell.describe()),
-            })?;
-        let seed = plan.trial_seed(t);
-        let mut buf = Buffers::default();
-        buf.simulate(&sims[c], seed);
-        let mut times = PhaseTimes::default();
-        let fits = buf.fit_all(&methods, &mut times, &mut vec![0.0; n_methods]);
-        let stand = buf.trial().cloned().ok_or_else(|| Error::Invalid {
-            file: plan.source.clone(),
-            message: "no trial was simulated".into(),
-        })?;
-        details.push(Detail {
-            cell: c,
-            trial: t,
-            seed,
-            stand,
-            fits,
-        });
-    }
     Ok(RunOutput {
         records,
-        details,
+        details: Vec::new(),
         timings,
         resumed,
         damaged,
@@ -426,7 +618,7 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunOutput> {
     })
 }
 
-fn cell_timing(c: usize, st: &CellState) -> CellTiming {
+fn cell_timing<R>(c: usize, st: &CellState<R>) -> CellTiming {
     let wall_s = st
         .started
         .lock()
@@ -458,10 +650,10 @@ fn write_json<T: Serialize>(path: &Path, v: &T) -> Result<()> {
     atomic::write(path, text.as_bytes()).map_err(|e| Error::io(path, e))
 }
 
-fn write_cell(
+fn write_cell<R: Serialize + Sync>(
     dir: &Path,
     c: usize,
-    st: &CellState,
+    st: &CellState<R>,
     fp: &str,
     trials: usize,
     timing: &CellTiming,
@@ -469,11 +661,14 @@ fn write_cell(
     let path = cell_csv(dir, c);
     let (bytes, n_records) = {
         let guard = st.rows.lock();
-        let rows: Vec<&TrialRecord> = match &guard {
+        let rows: Vec<&R> = match &guard {
             Ok(r) => r.iter().flatten().flatten().collect(),
             Err(_) => Vec::new(),
         };
-        (records_csv(&rows, &path.display().to_string())?, rows.len())
+        (
+            records_csv::<_, R>(&rows, &path.display().to_string())?,
+            rows.len(),
+        )
     };
     atomic::write(&path, &bytes).map_err(|e| Error::io(&path, e))?;
     let manifest = CellManifest {

@@ -19,9 +19,8 @@
 //! `timings.json` (the runner's account) and `cells/` (the runner's resume state, scoped to
 //! the shard).
 
-use crate::plan::{Plan, PlanBuilder};
-use crate::record::TrialRecord;
-use crate::runner::{self, CellTiming, RunOptions, RunOutput};
+use crate::plan::{Kind, Plan, PlanBuilder};
+use crate::runner::{self, AnyRun, CellTiming, Record, RunOptions, RunOutput};
 use crate::stats::fnv1a;
 use calib::MethodSpec;
 use calib::spec::{LossName, RbfDesign};
@@ -411,17 +410,15 @@ impl CostModel {
     pub fn table(plan: &Plan) -> Self {
         let mut overhead = Vec::with_capacity(plan.cells.len());
         let mut fit = Vec::with_capacity(plan.cells.len());
+        let rows = plan.rows().len();
         for cell in &plan.cells {
             let sc = &cell.scenario;
             let n = sc.train_positions as f64 / 100.0;
             let nt = sc.test_positions as f64 / 25.0;
-            overhead.push(
-                (30.0 * n + 10.0 * nt * plan.methods.len() as f64)
-                    .round()
-                    .max(1.0) as u64,
-            );
-            fit.push(
-                plan.methods
+            overhead.push((30.0 * n + 10.0 * nt * rows as f64).round().max(1.0) as u64);
+            let costs: Vec<f64> = match &plan.kind {
+                Kind::Stand => plan
+                    .methods
                     .iter()
                     .map(|m| {
                         let scale = match &m.spec {
@@ -429,10 +426,15 @@ impl CostModel {
                             MethodSpec::Rbf(_) => n * n * n,
                             _ => n,
                         };
-                        (default_fit_cost(&m.spec) * scale).round().max(1.0) as u64
+                        default_fit_cost(&m.spec) * scale
                     })
                     .collect(),
-            );
+                Kind::Shots(sp) => {
+                    let pattern = cell.shots.as_ref().unwrap_or(&sp.pattern);
+                    crate::shots::default_row_costs(sp, pattern, n)
+                }
+            };
+            fit.push(costs.iter().map(|c| c.round().max(1.0) as u64).collect());
         }
         Self {
             overhead,
@@ -452,7 +454,8 @@ impl CostModel {
             message,
         };
         let n_c = plan.cells.len();
-        let n_m = plan.methods.len();
+        let rows = plan.rows();
+        let n_m = rows.len();
         let mut fit: Vec<Vec<Option<f64>>> = vec![vec![None; n_m]; n_c];
         let mut overhead = vec![0.0; n_c];
         let mut rd = csv::Reader::from_reader(text.as_bytes());
@@ -489,16 +492,12 @@ impl CostModel {
             })?;
             match (what, method.is_empty()) {
                 ("fit (thread s)", false) => {
-                    let m = plan
-                        .methods
-                        .iter()
-                        .position(|p| p.label == method)
-                        .ok_or_else(|| {
-                            bad(format!(
-                                "row {}: method `{method}` is not a method of this plan",
-                                line + 2
-                            ))
-                        })?;
+                    let m = rows.iter().position(|p| p == method).ok_or_else(|| {
+                        bad(format!(
+                            "row {}: method `{method}` is not a method of this plan",
+                            line + 2
+                        ))
+                    })?;
                     fit[c][m] = Some(s);
                 }
                 ("simulate (thread s)" | "evaluate (thread s)", true) => overhead[c] += s,
@@ -512,7 +511,7 @@ impl CostModel {
                 let x = x.ok_or_else(|| {
                     bad(format!(
                         "no fit time of cell {c}, method `{}`: the timings are of another plan",
-                        plan.methods[m].label
+                        rows[m]
                     ))
                 })?;
                 v.push(((x * 1e6).round() as u64).max(1));
@@ -535,11 +534,11 @@ impl CostModel {
     pub fn measure(plan: &Plan, trials: usize) -> Result<Self> {
         let mut small = plan.clone();
         small.trials = trials.clamp(1, plan.trials);
-        let run = runner::run(&small, &RunOptions::default())?;
+        let run = runner::run_any(&small, &RunOptions::default())?;
         let per = |s: f64| ((s / small.trials as f64 * 1e6).round() as u64).max(1);
         let mut overhead = vec![1; plan.cells.len()];
-        let mut fit = vec![vec![1; plan.methods.len()]; plan.cells.len()];
-        for t in &run.timings {
+        let mut fit = vec![vec![1; plan.rows().len()]; plan.cells.len()];
+        for t in run.timings() {
             if t.cell < plan.cells.len() {
                 overhead[t.cell] = per(t.simulate_s + t.evaluate_s);
                 fit[t.cell] = t.fit_per_method_s.iter().map(|&s| per(s)).collect();
@@ -550,7 +549,8 @@ impl CostModel {
             fit,
             source: format!(
                 "measured here: {} trials per cell, {} threads",
-                small.trials, run.threads
+                small.trials,
+                run.loop_and_threads().1
             ),
         })
     }
@@ -789,7 +789,7 @@ pub fn run_shard(plan: &Plan, out: &Path, r: &ShardRun<'_>) -> Result<ShardRepor
         std::fs::remove_file(&mpath).map_err(io(&mpath))?;
     }
     let state = out.join("cells");
-    let run = runner::run(
+    let run = runner::run_any(
         plan,
         &RunOptions {
             state_dir: Some(state.clone()),
@@ -800,18 +800,19 @@ pub fn run_shard(plan: &Plan, out: &Path, r: &ShardRun<'_>) -> Result<ShardRepor
         },
     )?;
     let rec_path = out.join("records.csv");
-    let records = runner::records_csv(&run.records, &rec_path.display().to_string())?;
+    let records = run.records_csv(&rec_path.display().to_string())?;
     write(&rec_path, &records)?;
     write(&out.join("experiment.toml"), r.experiment_toml.as_bytes())?;
+    let (loop_s, threads) = run.loop_and_threads();
     let timings = ShardTimings {
-        loop_s: run.loop_s,
-        threads: run.threads,
-        cells: run.timings.clone(),
+        loop_s,
+        threads,
+        cells: run.timings().to_vec(),
     };
     let tpath = out.join("timings.json");
     let tbytes = to_json(&timings, &tpath)?;
     write(&tpath, &tbytes)?;
-    let n_m = plan.methods.len();
+    let n_m = plan.rows().len();
     let mut pieces = Vec::with_capacity(shard.pieces.len());
     for p in &shard.pieces {
         let file = format!("cells/cell-{:04}.csv", p.cell);
@@ -839,20 +840,20 @@ pub fn run_shard(plan: &Plan, out: &Path, r: &ShardRun<'_>) -> Result<ShardRepor
         trials: plan.trials,
         seed: plan.seed,
         cells: plan.cells.len(),
-        methods: plan.methods.iter().map(|m| m.label.clone()).collect(),
+        methods: plan.rows(),
         cost_model: r.model.source.clone(),
         expected_cost: shard.cost(r.model),
         pieces,
-        records: run.records.len(),
+        records: run.len(),
         files,
     };
     let mbytes = to_json(&manifest, &mpath)?;
     write(&mpath, &mbytes)?;
     Ok(ShardReport {
         manifest,
-        resumed: run.resumed,
-        damaged: run.damaged,
-        threads: run.threads,
+        resumed: run.resumed(),
+        damaged: run.damaged().to_vec(),
+        threads,
     })
 }
 
@@ -914,7 +915,7 @@ pub struct Merged {
     /// The plan.
     pub plan: Plan,
     /// The assembled run.
-    pub run: RunOutput,
+    pub run: AnyRun,
     /// The shards, in the order given.
     pub shards: Vec<(PathBuf, ShardId)>,
 }
@@ -979,7 +980,8 @@ pub fn merge(dirs: &[PathBuf]) -> Result<Merged> {
         });
     }
     let n_c = plan.cells.len();
-    let n_m = plan.methods.len();
+    let rows = plan.rows();
+    let n_m = rows.len();
     let trials = plan.trials;
 
     // coverage: owner of every (cell, trial)
@@ -1051,8 +1053,6 @@ pub fn merge(dirs: &[PathBuf]) -> Result<Merged> {
         });
     }
 
-    // the records, placed by (cell, trial)
-    let mut slots: Vec<Option<Vec<TrialRecord>>> = vec![None; n_c * trials];
     let mut timings: Vec<CellTiming> = (0..n_c)
         .map(|cell| CellTiming {
             cell,
@@ -1063,45 +1063,6 @@ pub fn merge(dirs: &[PathBuf]) -> Result<Merged> {
     let mut loop_s: f64 = 0.0;
     let mut threads = 0;
     for (d, m) in dirs.iter().zip(&manifests) {
-        let bytes = verified(d, m, "records.csv")?;
-        let recs = runner::parse_records(&bytes, &d.join("records.csv").display().to_string())?;
-        if recs.len() != m.records {
-            return Err(Error::Records {
-                dir: d.clone(),
-                message: format!(
-                    "records.csv holds {} records, the manifest says {}",
-                    recs.len(),
-                    m.records
-                ),
-            });
-        }
-        let mut it = recs.into_iter().peekable();
-        while let Some(first) = it.next() {
-            let (c, t) = (first.cell, first.trial);
-            let mut group = vec![first];
-            while group.len() < n_m {
-                match it.next_if(|r| r.cell == c && r.trial == t) {
-                    Some(r) => group.push(r),
-                    None => break,
-                }
-            }
-            let labels_ok = group
-                .iter()
-                .zip(&plan.methods)
-                .all(|(r, p)| r.method == p.label)
-                && group.len() == n_m;
-            let owned =
-                c < n_c && t < trials && owner[c * trials + t] == dirs.iter().position(|x| x == d);
-            if !labels_ok || !owned {
-                return Err(Error::Records {
-                    dir: d.clone(),
-                    message: format!(
-                        "records.csv: the records of cell {c} trial {t} are not one per method of the plan in plan order within the shard's pieces"
-                    ),
-                });
-            }
-            slots[c * trials + t] = Some(group);
-        }
         let tbytes = verified(d, m, "timings.json")?;
         let st: ShardTimings =
             serde_json::from_slice(&tbytes).map_err(|cause| Error::Manifest {
@@ -1124,30 +1085,21 @@ pub fn merge(dirs: &[PathBuf]) -> Result<Merged> {
             }
         }
     }
-    let mut records = Vec::with_capacity(n_c * trials * n_m);
-    for (i, s) in slots.into_iter().enumerate() {
-        match s {
-            Some(g) => records.extend(g),
-            None => {
-                let (c, t) = (i / trials, i % trials);
-                let j = owner[i].unwrap_or(0);
-                return Err(Error::Records {
-                    dir: dirs[j].clone(),
-                    message: format!(
-                        "records.csv has no records of cell {c} trial {t}, a trial of its pieces"
-                    ),
-                });
-            }
-        }
-    }
-    let shards = dirs
-        .iter()
-        .cloned()
-        .zip(manifests.iter().map(|m| m.shard))
-        .collect();
-    Ok(Merged {
-        plan,
-        run: RunOutput {
+    let slots = Slots {
+        dirs,
+        manifests: &manifests,
+        owner: &owner,
+        rows: &rows,
+        cells: n_c,
+        trials,
+    };
+    fn output<R>(
+        records: Vec<R>,
+        timings: Vec<CellTiming>,
+        loop_s: f64,
+        threads: usize,
+    ) -> RunOutput<R> {
+        RunOutput {
             records,
             details: Vec::new(),
             timings,
@@ -1155,9 +1107,96 @@ pub fn merge(dirs: &[PathBuf]) -> Result<Merged> {
             damaged: Vec::new(),
             loop_s,
             threads,
-        },
-        shards,
-    })
+        }
+    }
+    let run = match plan.kind {
+        Kind::Stand => AnyRun::Stand(output(slots.records()?, timings, loop_s, threads)),
+        Kind::Shots(_) => AnyRun::Shots(output(slots.records()?, timings, loop_s, threads)),
+    };
+    let shards = dirs
+        .iter()
+        .cloned()
+        .zip(manifests.iter().map(|m| m.shard))
+        .collect();
+    Ok(Merged { plan, run, shards })
+}
+
+/// Where the merge puts each shard's records: the owner of every (cell, trial).
+struct Slots<'a> {
+    dirs: &'a [PathBuf],
+    manifests: &'a [ShardManifest],
+    owner: &'a [Option<usize>],
+    rows: &'a [String],
+    cells: usize,
+    trials: usize,
+}
+
+impl Slots<'_> {
+    /// Every shard's records (checksum verified), placed by (cell, trial): one per row of
+    /// the plan in row order, each trial from the shard that owns it, none missing.
+    fn records<R: Record>(&self) -> Result<Vec<R>> {
+        let (n_c, trials, n_m) = (self.cells, self.trials, self.rows.len());
+        let mut slots: Vec<Option<Vec<R>>> = vec![None; n_c * trials];
+        for (i, (d, m)) in self.dirs.iter().zip(self.manifests).enumerate() {
+            let bytes = verified(d, m, "records.csv")?;
+            let recs: Vec<R> =
+                runner::parse_records(&bytes, &d.join("records.csv").display().to_string())?;
+            if recs.len() != m.records {
+                return Err(Error::Records {
+                    dir: d.clone(),
+                    message: format!(
+                        "records.csv holds {} records, the manifest says {}",
+                        recs.len(),
+                        m.records
+                    ),
+                });
+            }
+            let mut it = recs.into_iter().peekable();
+            while let Some(first) = it.next() {
+                let (c, t) = (first.cell(), first.trial());
+                let mut group = vec![first];
+                while group.len() < n_m {
+                    match it.next_if(|r| r.cell() == c && r.trial() == t) {
+                        Some(r) => group.push(r),
+                        None => break,
+                    }
+                }
+                let rows_ok = group.len() == n_m
+                    && group
+                        .iter()
+                        .zip(self.rows)
+                        .enumerate()
+                        .all(|(k, (r, label))| r.is_row(k, label));
+                let owned = c < n_c && t < trials && self.owner[c * trials + t] == Some(i);
+                if !rows_ok || !owned {
+                    return Err(Error::Records {
+                        dir: d.clone(),
+                        message: format!(
+                            "records.csv: the records of cell {c} trial {t} are not one per method of the plan in plan order within the shard's pieces"
+                        ),
+                    });
+                }
+                slots[c * trials + t] = Some(group);
+            }
+        }
+        let mut records = Vec::with_capacity(n_c * trials * n_m);
+        for (i, s) in slots.into_iter().enumerate() {
+            match s {
+                Some(g) => records.extend(g),
+                None => {
+                    let (c, t) = (i / trials, i % trials);
+                    let j = self.owner[i].unwrap_or(0);
+                    return Err(Error::Records {
+                        dir: self.dirs[j].clone(),
+                        message: format!(
+                            "records.csv has no records of cell {c} trial {t}, a trial of its pieces"
+                        ),
+                    });
+                }
+            }
+        }
+        Ok(records)
+    }
 }
 
 #[cfg(test)]

@@ -4,10 +4,10 @@
 
 use crate::crlb;
 use crate::error::{Error, Result};
-use crate::plan::{Cell, MethodPlan, Plan, SweepMode};
+use crate::plan::{Cell, Plan, SweepMode};
 use crate::plot::{self, BandFigure, BandPoint, BandSeries};
 use crate::record::{Outcome, SummaryRecord, TestSet, TrialRecord};
-use crate::runner::RunOutput;
+use crate::runner::{AnyRun, RunOutput};
 use crate::stats::{self, Statistic, sig};
 use crate::table::Table;
 use formats::atomic;
@@ -62,20 +62,52 @@ pub fn export(plan: &Plan, out: &Path, run: &RunOutput) -> Result<SweepReport> {
         &out.join("summary.md"),
         summary_md(plan, &axes, &summary, &bounds).as_bytes(),
     )?;
-    let mut t = Table::new(&["what", "method", "stage", "seconds"]);
-    runner_timings(&mut t, &plan.methods, run);
-    write(
-        &out.join("timings.csv"),
-        t.to_csv().map_err(csv_err("timings.csv"))?.as_bytes(),
-    )?;
+    write_timings(out, &labels, run)?;
     let figures = figures(out, plan, &plan.cells, &labels, &summary, &bounds)?;
     Ok(SweepReport { figures })
 }
 
-/// The runner's own account, one row per (cell, phase) and per (cell, method): thread
+/// What `sweep` wrote, for either kind of plan.
+pub enum Exported {
+    /// A stand sweep's report.
+    Stand(SweepReport),
+    /// A shots experiment's headline figures.
+    Shots(crate::shots::Headline),
+}
+
+impl Exported {
+    /// Figures drawn.
+    pub fn figures(&self) -> usize {
+        match self {
+            Self::Stand(r) => r.figures,
+            Self::Shots(h) => h.files.iter().filter(|f| f.ends_with(".svg")).count(),
+        }
+    }
+}
+
+/// Write the files of a run of either kind into `out`: a stand plan's through
+/// [`export`], a shots plan's through [`crate::shots::export`]; both with `timings.csv`.
+pub fn export_any(plan: &Plan, out: &Path, run: &AnyRun) -> Result<Exported> {
+    Ok(match run {
+        AnyRun::Stand(r) => Exported::Stand(export(plan, out, r)?),
+        AnyRun::Shots(r) => Exported::Shots(crate::shots::export(plan, r, out)?),
+    })
+}
+
+/// `timings.csv` of a run in `out` (rows labelled by `rows`, the plan's).
+pub fn write_timings<R>(out: &Path, rows: &[String], run: &RunOutput<R>) -> Result<()> {
+    let mut t = Table::new(&["what", "method", "stage", "seconds"]);
+    runner_timings(&mut t, rows, run);
+    write(
+        &out.join("timings.csv"),
+        t.to_csv().map_err(csv_err("timings.csv"))?.as_bytes(),
+    )
+}
+
+/// The runner's own account, one row per (cell, phase) and per (cell, row): thread
 /// seconds simulating, fitting and evaluating, wall seconds per cell, and trials per second
 /// per core over the loop.
-pub fn runner_timings(t: &mut Table, methods: &[MethodPlan], run: &RunOutput) {
+pub fn runner_timings<R>(t: &mut Table, rows: &[String], run: &RunOutput<R>) {
     let mut trials = 0;
     let mut thread_s = 0.0;
     for c in &run.timings {
@@ -93,10 +125,10 @@ pub fn runner_timings(t: &mut Table, methods: &[MethodPlan], run: &RunOutput) {
                 format!("{v:.6}"),
             ]);
         }
-        for (m, v) in methods.iter().zip(&c.fit_per_method_s) {
+        for (m, v) in rows.iter().zip(&c.fit_per_method_s) {
             t.push(vec![
                 "fit (thread s)".into(),
-                m.label.clone(),
+                m.clone(),
                 cell.clone(),
                 format!("{v:.6}"),
             ]);

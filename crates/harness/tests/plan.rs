@@ -162,7 +162,7 @@ fn labels_with_quotes_round_trip_through_the_records() {
     let p = plan_of("trials = 2\n[scenario]\ntrain_positions = 20\ntest_positions = 8\n[[methods]]\nlabel = 'Method \"I\", P_g'\nmethod = \"trr\"\n").unwrap();
     let run = harness::run(&p, &RunOptions::default()).unwrap();
     let bytes = harness::runner::records_csv(&run.records, "t").unwrap();
-    let back = harness::runner::parse_records(&bytes, "t").unwrap();
+    let back: Vec<harness::TrialRecord> = harness::runner::parse_records(&bytes, "t").unwrap();
     assert_eq!(back, run.records);
     assert_eq!(back[0].method, "Method \"I\", P_g");
 }
@@ -181,5 +181,8 @@ fn many_records_are_written_as_one_writer_would() {
         one.serialize(r).unwrap();
     }
     assert_eq!(bytes, one.into_inner().unwrap());
-    assert_eq!(harness::runner::parse_records(&bytes, "t").unwrap(), many);
+    assert_eq!(
+        harness::runner::parse_records::<harness::TrialRecord>(&bytes, "t").unwrap(),
+        many
+    );
 }

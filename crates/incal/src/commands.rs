@@ -368,42 +368,57 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
             out.display()
         );
     }
-    let run = harness::run(
-        &plan,
+    let (run, exported) = run_sweep(&plan, &out, a.resume)?;
+    let mut o = std::io::stdout().lock();
+    writeln!(
+        o,
+        "wrote {}/{{trials.csv, summary.csv, summary.md, timings.csv}} and {} figures: {} cells x {} trials x {} rows ({} cells resumed), {} threads, {:.1} s",
+        out.display(),
+        exported.figures(),
+        plan.cells.len(),
+        plan.trials,
+        plan.rows().len(),
+        run.resumed(),
+        run.loop_and_threads().1,
+        start.elapsed().as_secs_f64()
+    )?;
+    if let harness::sweep::Exported::Shots(head) = &exported {
+        o.write_all(crate::field_cmd::headline(&plan, head).as_bytes())?;
+    }
+    Ok(())
+}
+
+/// Run a plan of either kind with its resume state in `out/cells` and write its files
+/// into `out` (what `sweep` and `field` do).
+pub fn run_sweep(
+    plan: &Plan,
+    out: &Path,
+    resume: bool,
+) -> Result<(harness::AnyRun, harness::sweep::Exported)> {
+    let run = harness::run_any(
+        plan,
         &RunOptions {
             state_dir: Some(out.join("cells")),
-            resume: a.resume,
+            resume,
             progress: true,
             ..RunOptions::default()
         },
     )?;
-    for p in &run.damaged {
+    for p in run.damaged() {
         eprintln!(
             "note: {} did not match this plan or its checksum: recomputed",
             p.display()
         );
     }
-    if run.resumed > 0 {
+    if run.resumed() > 0 {
         eprintln!(
             "resumed: {} of {} cells already done",
-            run.resumed,
+            run.resumed(),
             plan.cells.len()
         );
     }
-    let rep = harness::sweep::export(&plan, &out, &run)?;
-    writeln!(
-        std::io::stdout().lock(),
-        "wrote {}/{{trials.csv, summary.csv, summary.md, timings.csv}} and {} figures: {} cells x {} trials x {} methods ({} cells resumed), {} threads, {:.1} s",
-        out.display(),
-        rep.figures,
-        plan.cells.len(),
-        plan.trials,
-        plan.methods.len(),
-        run.resumed,
-        run.threads,
-        start.elapsed().as_secs_f64()
-    )?;
-    Ok(())
+    let exported = harness::sweep::export_any(plan, out, &run)?;
+    Ok((run, exported))
 }
 
 /// `incal simulate`.
@@ -908,10 +923,10 @@ pub fn sweep_sharded(a: &SweepArgs) -> Result<()> {
         let n = shard::shards_needed(&plan, &measured, a.target_minutes * 60.0, a.cores_per_shard);
         let mut t = harness::table::Table::new(&["method", "ms per trial (mean over cells)"]);
         let n_c = plan.cells.len().max(1) as f64;
-        for (m, mp) in plan.methods.iter().enumerate() {
+        for (m, label) in plan.rows().iter().enumerate() {
             let us: u64 = measured.fit.iter().map(|f| f[m]).sum();
             t.push(vec![
-                mp.label.clone(),
+                label.clone(),
                 harness::stats::sig(us as f64 / n_c / 1e3, 3),
             ]);
         }
@@ -1005,16 +1020,16 @@ pub fn merge(a: &MergeArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&plan.name));
-    let rep = harness::sweep::export(plan, &out, &merged.run)?;
+    let rep = harness::sweep::export_any(plan, &out, &merged.run)?;
     writeln!(
         std::io::stdout().lock(),
-        "merged {} shards into {}/{{trials.csv, summary.csv, summary.md, timings.csv}} and {} figures: {} cells x {} trials x {} methods, {:.1} s",
+        "merged {} shards into {}/{{trials.csv, summary.csv, summary.md, timings.csv}} and {} figures: {} cells x {} trials x {} rows, {:.1} s",
         merged.shards.len(),
         out.display(),
-        rep.figures,
+        rep.figures(),
         plan.cells.len(),
         plan.trials,
-        plan.methods.len(),
+        plan.rows().len(),
         start.elapsed().as_secs_f64()
     )?;
     Ok(())

@@ -8,7 +8,8 @@ use calib::identify::{
 use clap::Args;
 use field::{FieldCalibration, NonLinear, Options, Stage};
 use formats::params::temperature::{Temperature as FileTemperature, TemperatureV2};
-use harness::field::{self as hf, FieldPlan};
+use harness::Plan;
+use harness::shots as hf;
 use model::{BodyAxis, SensorTemperature, Shot, TemperatureModel, TemperatureOrder};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -155,6 +156,9 @@ pub struct FieldArgs {
     /// Output folder (default: results/NAME).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Keep the cells an earlier run of the same plan finished.
+    #[arg(long)]
+    pub resume: bool,
 }
 
 fn read_shots(path: &Path) -> Result<Vec<Shot>> {
@@ -174,7 +178,13 @@ fn write_out(out: Option<&Path>, text: &str) -> Result<()> {
 
 /// `incal simulate-shots`.
 pub fn simulate_shots(a: &SimulateShotsArgs) -> Result<()> {
-    let plan = FieldPlan::load(&a.experiment)?;
+    let plan = Plan::load(&a.experiment)?;
+    let Some(sp) = plan.shots() else {
+        anyhow::bail!(
+            "{}: not a shots experiment (it has no [shots] table)",
+            a.experiment.display()
+        );
+    };
     let mut scenario = plan.scenario.clone();
     if a.noiseless {
         scenario.noise.sigma_g = 0.0;
@@ -182,7 +192,7 @@ pub fn simulate_shots(a: &SimulateShotsArgs) -> Result<()> {
         scenario.quantisation = None;
     }
     let shots = scenario
-        .shots(&plan.shots, a.seed)
+        .shots(&sp.pattern, a.seed)
         .with_context(|| format!("{}: simulating the shots", a.experiment.display()))?;
     write_out(a.out.as_deref(), &formats::shots::to_csv(&shots.shots))?;
     if a.out.is_some() {
@@ -193,9 +203,9 @@ pub fn simulate_shots(a: &SimulateShotsArgs) -> Result<()> {
         println!(
             "{} shots ({} free, {} groups x {}), pointing axis {} (truly {:.3} deg off it), seed {}{}",
             shots.len(),
-            plan.shots.free,
-            plan.shots.groups,
-            plan.shots.per_group,
+            sp.pattern.free,
+            sp.pattern.groups,
+            sp.pattern.per_group,
             shots.pointing_axis,
             mis,
             a.seed,
@@ -712,29 +722,50 @@ pub fn angles_field(a: &AnglesFieldArgs) -> Result<()> {
     Ok(())
 }
 
-/// `incal field`: the Monte-Carlo experiment.
+/// `incal field`: a shots experiment run as `incal sweep` runs it (the same resume state,
+/// files and timings), with its headline figures.
 pub fn field(a: &FieldArgs) -> Result<()> {
-    let plan = FieldPlan::load(&a.experiment)?;
+    let start = std::time::Instant::now();
+    let plan = Plan::load(&a.experiment)?;
+    if plan.shots().is_none() {
+        anyhow::bail!(
+            "{}: not a shots experiment (it has no [shots] table): run it with `incal sweep`",
+            a.experiment.display()
+        );
+    }
     let out = a
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&plan.name));
-    let run = hf::run(&plan)?;
-    let head = hf::export(&plan, &run, &out)?;
+    let (run, exported) = crate::commands::run_sweep(&plan, &out, a.resume)?;
+    let harness::sweep::Exported::Shots(head) = &exported else {
+        anyhow::bail!("internal: a shots plan exported as a stand sweep");
+    };
+    let (_, threads) = run.loop_and_threads();
+    let mut o = format!(
+        "{}: {} cell(s) x {} trials in {:.1} s on {} threads\n",
+        plan.name,
+        plan.cells.len(),
+        plan.trials,
+        start.elapsed().as_secs_f64(),
+        threads
+    );
+    o += &headline(&plan, head);
+    for f in &head.files {
+        o += &format!("wrote {}\n", out.join(f).display());
+    }
+    std::io::stdout().lock().write_all(o.as_bytes())?;
+    Ok(())
+}
+
+/// The headline figures of a shots experiment, one line per cell.
+pub fn headline(plan: &Plan, head: &hf::Headline) -> String {
     let iv = |i: &Option<harness::stats::Interval>| {
         i.map_or("-".to_string(), |i| {
             format!("{:.3} [{:.3}, {:.3}]", i.value, i.lo, i.hi)
         })
     };
     let mut o = format!(
-        "{}: {} cell(s) x {} trials in {:.1} s on {} threads\n",
-        plan.name,
-        plan.cells.len(),
-        plan.trials,
-        run.wall_s,
-        run.threads
-    );
-    o += &format!(
         "joint converged: {} of {} trials\n",
         head.joint_converged.0, head.joint_converged.1
     );
@@ -746,11 +777,7 @@ pub fn field(a: &FieldArgs) -> Result<()> {
             iv(&head.ellipsoid_over_joint[c])
         );
     }
-    for f in &head.files {
-        o += &format!("wrote {}\n", out.join(f).display());
-    }
-    std::io::stdout().lock().write_all(o.as_bytes())?;
-    Ok(())
+    o
 }
 
 #[cfg(test)]

@@ -190,11 +190,11 @@ fn on_noiseless_shots_the_angles_are_the_truth() {
         "--json",
     ]);
     let recs: Vec<serde_json::Value> = serde_json::from_str(&json).unwrap();
-    let plan = harness::field::FieldPlan::load(&root().join("experiments/field.toml")).unwrap();
+    let plan = harness::Plan::load(&root().join("experiments/field.toml")).unwrap();
     let mut sc = plan.scenario.clone();
     sc.noise.sigma_g = 0.0;
     sc.noise.sigma_m = 0.0;
-    let truth = sc.shots(&plan.shots, 4).unwrap().truth;
+    let truth = sc.shots(&plan.shots().unwrap().pattern, 4).unwrap().truth;
     assert_eq!(truth.len(), recs.len());
     for (r, t) in recs.iter().zip(&truth) {
         let inc = r["inc_deg"].as_f64().unwrap();

@@ -1,12 +1,13 @@
-//! Reference-free field calibration as a Monte-Carlo experiment: `incal field`.
+//! The shots trial: reference-free calibration of a simulated device from its shots,
+//! scored by leave-one-out, and its summary and tables. A shots experiment is a [`Plan`]
+//! of kind [`Kind::Shots`]: the same document, cells, runner, resume state, shards and
+//! merge as a stand experiment; this module holds only what differs, the trial and its
+//! rows.
 //!
 //! An experiment file (`experiments/field.toml`) describes a simulated device (the
 //! `[scenario]` table: true errors, noise), how its shots are taken (the `[shots]` table:
-//! free shots, same-direction groups, the pointing axis and its misalignment) and the field
-//! calibrations compared (`[[methods]]`: a stage and optional non-linear terms). Trial `t`
-//! of every cell is seeded by `derive_seed(seed, [t])` (the same device in every cell:
-//! common random numbers) and the trials run on rayon, collected in order, so the files are
-//! byte-identical for any thread count.
+//! free shots, same-direction groups, the pointing axis and its misalignment) and the
+//! calibrations compared (`[[methods]]`: a stage and optional non-linear terms).
 //!
 //! Per trial and method: the leave-one-out (LOO) accuracy over the grouped shots (each
 //! grouped shot held out, the calibration refitted on the rest, the angle between its
@@ -24,28 +25,29 @@
 //!   sensors in the stand's frame and never sees the laser's misalignment), and once more
 //!   with the device's true pointing axis (what the stand's sensor calibration alone is
 //!   worth).
-//!
-//! An optional `[sweep]` moves dotted keys of `scenario` or `shots` (e.g. `shots.per_group`,
-//! `scenario.noise.sigma_g`), as `incal sweep` does, and draws one figure per axis.
 
 use crate::error::{Error, Result};
-use crate::plan::{AxisValue, MAX_TRIALS, Sweep, SweepMode};
+use crate::plan::{Cell, Plan, ShotsPlan, SweepMode};
 use crate::plot::{self, BandFigure, BandPoint, BandSeries};
+use crate::record::Outcome;
+use crate::runner::{RunOutput, Trials};
 use crate::stats::{self, Interval, Statistic, sig};
 use crate::table::Table;
+use crate::trial::PhaseTimes;
 use calib::{Calibration, FitData, MethodSpec, Objective, Site, TrrSpec};
 use field::{NonLinear, Options, Stage};
 use formats::atomic;
 use model::{Observation, Parameterisation, SensorErrors, Shot, TemperatureOrder};
 use nalgebra::Vector3;
 use rayon::prelude::*;
-use serde::Deserialize;
-use simulator::{Scenario, Shots, ShotsPattern, Simulator};
+use serde::{Deserialize, Serialize};
+use simulator::{Shots, ShotsPattern, Simulator};
 use std::path::Path;
+use std::time::Instant;
 
-/// One field calibration of a plan: its label and settings.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FieldMethod {
+/// One shots calibration of a plan: its label and settings.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ShotsMethod {
     /// Label in tables (unique within a plan).
     pub label: String,
     /// How far the calibration goes.
@@ -56,7 +58,7 @@ pub struct FieldMethod {
     pub temperature: TemperatureOrder,
 }
 
-impl FieldMethod {
+impl ShotsMethod {
     /// The calibration options.
     pub fn options(&self) -> Options {
         Options::default()
@@ -128,199 +130,90 @@ fn default_stage() -> String {
     "joint".into()
 }
 
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct Document {
-    name: String,
-    #[serde(default)]
-    description: String,
-    #[serde(default = "default_seed")]
-    seed: u64,
-    #[serde(default = "default_trials")]
-    trials: usize,
-    #[serde(default = "Scenario::field_mems")]
-    scenario: Scenario,
-    #[serde(default = "ShotsPattern::field_mems")]
-    shots: ShotsPattern,
-    #[serde(default)]
-    methods: Vec<MethodDoc>,
-    #[serde(default = "default_true")]
-    stand: bool,
-    #[serde(default)]
-    sweep: Option<Sweep>,
-}
-
-fn default_seed() -> u64 {
-    7
-}
-fn default_trials() -> usize {
-    200
-}
-fn default_true() -> bool {
-    true
-}
-
-/// One cell: the scenario and shots pattern after the sweep's values.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FieldCell {
-    /// Cell index.
-    pub index: usize,
-    /// The axis values of this cell.
-    pub values: Vec<AxisValue>,
-    /// The device.
-    pub scenario: Scenario,
-    /// How its shots are taken.
-    pub shots: ShotsPattern,
-}
-
-impl FieldCell {
-    /// `cell 3 (shots.per_group = 4)`.
-    pub fn describe(&self) -> String {
-        if self.values.is_empty() {
-            return format!("cell {} (base)", self.index);
-        }
-        let v: Vec<String> = self
-            .values
-            .iter()
-            .map(|v| format!("{} = {}", v.label, v.shown))
-            .collect();
-        format!("cell {} ({})", self.index, v.join(", "))
-    }
-}
-
-/// A validated field experiment.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FieldPlan {
-    /// Short name.
-    pub name: String,
-    /// What it is for.
-    pub description: String,
-    /// Experiment seed.
-    pub seed: u64,
-    /// Trials per cell.
-    pub trials: usize,
-    /// The base device.
-    pub scenario: Scenario,
-    /// The base shots pattern.
-    pub shots: ShotsPattern,
-    /// The field calibrations compared.
-    pub methods: Vec<FieldMethod>,
-    /// Whether the stand comparison runs (Method I joint on the same seed's stand).
-    pub stand: bool,
-    /// The sweep axes.
-    pub sweep: Option<Sweep>,
-    /// The cells.
-    pub cells: Vec<FieldCell>,
-}
-
-impl FieldPlan {
-    /// Read and validate an experiment file.
-    pub fn load(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        Self::from_toml(&text, &path.display().to_string())
-    }
-
-    /// Parse and validate experiment TOML text; `source` names it in errors.
-    pub fn from_toml(text: &str, source: &str) -> Result<Self> {
-        let doc: Document = toml::from_str(text).map_err(|e| Error::Parse {
-            file: source.into(),
-            message: e.to_string().trim_end().to_string(),
-        })?;
-        let invalid = |message: String| Error::Invalid {
-            file: source.into(),
-            message,
+impl ShotsMethod {
+    /// A method from the keys of one `[[methods]]` table of a shots experiment; `at`
+    /// names the table in errors.
+    pub fn from_table(table: toml::Table, at: &str) -> std::result::Result<Self, String> {
+        let m: MethodDoc = toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| format!("{at}: {}", e.message().trim_end()))?;
+        let stage = parse_stage(&m.stage).map_err(|e| format!("{at}.stage: {e}"))?;
+        let nonlinear = match &m.nonlinear {
+            None => NonLinear::Off,
+            Some(s) => parse_nonlinear(s).map_err(|e| format!("{at}.nonlinear: {e}"))?,
         };
-        if doc.trials == 0 {
-            return Err(invalid("trials must be at least 1".into()));
-        }
-        if doc.trials > MAX_TRIALS {
-            return Err(invalid(format!(
-                "trials = {} is more than the limit of {MAX_TRIALS} per cell",
-                doc.trials
-            )));
-        }
-        if doc.methods.is_empty() {
-            return Err(invalid(
-                "no [[methods]]: give at least one field calibration (stage = \"joint\")".into(),
+        if nonlinear != NonLinear::Off && stage != Stage::Joint {
+            return Err(format!(
+                "{at}: non-linear terms are fitted in the joint refinement only: set stage = \"joint\" or nonlinear = \"off\""
             ));
         }
-        let mut methods: Vec<FieldMethod> = Vec::new();
-        for (i, m) in doc.methods.iter().enumerate() {
-            let at = format!("methods[{i}]");
-            let stage = parse_stage(&m.stage).map_err(|e| invalid(format!("{at}.stage: {e}")))?;
-            let nonlinear = match &m.nonlinear {
-                None => NonLinear::Off,
-                Some(s) => {
-                    parse_nonlinear(s).map_err(|e| invalid(format!("{at}.nonlinear: {e}")))?
-                }
-            };
-            if nonlinear != NonLinear::Off && stage != Stage::Joint {
-                return Err(invalid(format!(
-                    "{at}: non-linear terms are fitted in the joint refinement only: set stage = \"joint\" or nonlinear = \"off\""
-                )));
-            }
-            let temperature = m.temperature;
-            if temperature.is_some() && stage != Stage::Joint {
-                return Err(invalid(format!(
-                    "{at}: temperature terms are fitted in the joint refinement only: set stage = \"joint\" or temperature = \"none\""
-                )));
-            }
-            let mut label = m.label.clone().unwrap_or_else(|| match nonlinear {
-                NonLinear::Off => stage_name(stage).to_string(),
-                n => format!("{} + non-linear {}", stage_name(stage), nonlinear_name(n)),
-            });
-            if m.label.is_none() && temperature.is_some() {
-                label = format!("{label}, temperature {temperature}");
-            }
-            if let Some(j) = methods.iter().position(|o| o.label == label) {
-                return Err(invalid(format!(
-                    "{at}: label `{label}` is also the label of methods[{j}]: labels must be unique"
-                )));
-            }
-            methods.push(FieldMethod {
-                label,
-                stage,
-                nonlinear,
-                temperature,
-            });
+        let temperature = m.temperature;
+        if temperature.is_some() && stage != Stage::Joint {
+            return Err(format!(
+                "{at}: temperature terms are fitted in the joint refinement only: set stage = \"joint\" or temperature = \"none\""
+            ));
         }
-        let cells = cells(&doc.scenario, &doc.shots, doc.sweep.as_ref()).map_err(&invalid)?;
-        for c in &cells {
-            c.scenario
-                .validate()
-                .map_err(|e| invalid(format!("{}: {e}", c.describe())))?;
-            c.shots
-                .validate()
-                .map_err(|e| invalid(format!("{}: {e}", c.describe())))?;
-            check_layout(&c.shots).map_err(|e| invalid(format!("{}: {e}", c.describe())))?;
-            if c.scenario.temperature.is_none()
-                && let Some(i) = methods.iter().position(|m| m.temperature.is_some())
-            {
-                return Err(invalid(format!(
-                    "{}: methods[{i}] fits temperature terms, but the shots have no temperatures: add a [scenario.temperature] table (range_c, reference_c, drift)",
-                    c.describe()
-                )));
-            }
+        let mut label = m.label.clone().unwrap_or_else(|| match nonlinear {
+            NonLinear::Off => stage_name(stage).to_string(),
+            n => format!("{} + non-linear {}", stage_name(stage), nonlinear_name(n)),
+        });
+        if m.label.is_none() && temperature.is_some() {
+            label = format!("{label}, temperature {temperature}");
         }
         Ok(Self {
-            name: doc.name,
-            description: doc.description,
-            seed: doc.seed,
-            trials: doc.trials,
-            scenario: doc.scenario,
-            shots: doc.shots,
-            methods,
-            stand: doc.stand,
-            sweep: doc.sweep,
-            cells,
+            label,
+            stage,
+            nonlinear,
+            temperature,
         })
     }
+}
 
-    /// The seed of trial `t` (the same device in every cell).
-    pub fn trial_seed(&self, t: usize) -> u64 {
-        simulator::derive_seed(self.seed, &[t as u64])
+/// The methods of a shots plan, validated against every cell: labels unique, each
+/// cell's layout one a field calibration can work with, temperatures where a method
+/// fits temperature terms.
+pub(crate) fn methods(
+    tables: &[toml::Table],
+    cells: &[Cell],
+) -> std::result::Result<Vec<ShotsMethod>, String> {
+    if tables.is_empty() {
+        return Err(
+            "no [[methods]]: give at least one field calibration (stage = \"joint\")".into(),
+        );
     }
+    let mut methods: Vec<ShotsMethod> = Vec::new();
+    for (i, t) in tables.iter().enumerate() {
+        let at = format!("methods[{i}]");
+        let m = ShotsMethod::from_table(t.clone(), &at)?;
+        if let Some(j) = methods.iter().position(|o| o.label == m.label) {
+            return Err(format!(
+                "{at}: label `{}` is also the label of methods[{j}]: labels must be unique",
+                m.label
+            ));
+        }
+        methods.push(m);
+    }
+    for c in cells {
+        let Some(shots) = &c.shots else {
+            return Err(format!("{}: no [shots]", c.describe()));
+        };
+        shots
+            .validate()
+            .map_err(|e| format!("{}: {e}", c.describe()))?;
+        check_layout(shots).map_err(|e| format!("{}: {e}", c.describe()))?;
+        if c.scenario.temperature.is_none()
+            && let Some(i) = methods.iter().position(|m| m.temperature.is_some())
+        {
+            return Err(format!(
+                "{}: methods[{i}] fits temperature terms, but the shots have no temperatures: add a [scenario.temperature] table (range_c, reference_c, drift)",
+                c.describe()
+            ));
+        }
+    }
+    Ok(methods)
+}
 
+impl ShotsPlan {
     /// The row labels of the tables: the methods, then the references.
     pub fn rows(&self) -> Vec<String> {
         let mut r: Vec<String> = self.methods.iter().map(|m| m.label.clone()).collect();
@@ -359,128 +252,10 @@ fn check_layout(p: &ShotsPattern) -> std::result::Result<(), String> {
     Ok(())
 }
 
-fn cells(
-    scenario: &Scenario,
-    shots: &ShotsPattern,
-    sweep: Option<&Sweep>,
-) -> std::result::Result<Vec<FieldCell>, String> {
-    let Some(sweep) = sweep else {
-        return Ok(vec![FieldCell {
-            index: 0,
-            values: Vec::new(),
-            scenario: scenario.clone(),
-            shots: shots.clone(),
-        }]);
-    };
-    if sweep.axes.is_empty() {
-        return Err("sweep.axes is empty: give at least one axis or remove [sweep]".into());
-    }
-    for (a, axis) in sweep.axes.iter().enumerate() {
-        let keys = axis.key_list();
-        if keys.is_empty() {
-            return Err(format!("sweep.axes[{a}] needs `key` or `keys`"));
-        }
-        for k in &keys {
-            if !(k.starts_with("scenario.") || k.starts_with("shots.")) {
-                return Err(format!(
-                    "sweep.axes[{a}]: key `{k}` must start with `scenario.` or `shots.` (the table it moves)"
-                ));
-            }
-        }
-        if axis.values.is_empty() {
-            return Err(format!("sweep.axes[{a}] ({}) has no values", axis.label()));
-        }
-    }
-    let combos = sweep.combinations();
-    let mut base = toml::Table::new();
-    base.insert(
-        "scenario".into(),
-        toml::Value::try_from(scenario)
-            .map_err(|e| format!("cannot represent the scenario: {e}"))?,
-    );
-    base.insert(
-        "shots".into(),
-        toml::Value::try_from(shots).map_err(|e| format!("cannot represent the shots: {e}"))?,
-    );
-    let base = toml::Value::Table(base);
-    let mut out = Vec::new();
-    for (index, combo) in combos.into_iter().enumerate() {
-        let mut value = base.clone();
-        let mut values = Vec::new();
-        for (a, choice) in combo.iter().enumerate() {
-            let Some(v) = choice else { continue };
-            let axis = &sweep.axes[a];
-            let val = &axis.values[*v];
-            let keys = axis.key_list();
-            if keys.len() == 1 {
-                crate::plan::set_path(&mut value, &keys[0], val.clone(), "")
-                    .map_err(|e| format!("sweep.axes[{a}]: {e}"))?;
-            } else {
-                let arr = val
-                    .as_array()
-                    .filter(|x| x.len() == keys.len())
-                    .ok_or_else(|| {
-                        format!(
-                            "sweep.axes[{a}]: with {} keys each value must be an array of {} entries, got {val}",
-                            keys.len(),
-                            keys.len()
-                        )
-                    })?;
-                for (k, x) in keys.iter().zip(arr) {
-                    crate::plan::set_path(&mut value, k, x.clone(), "")
-                        .map_err(|e| format!("sweep.axes[{a}]: {e}"))?;
-                }
-            }
-            values.push(AxisValue::of(a, axis, *v));
-        }
-        let describe = || {
-            values
-                .iter()
-                .map(|v| format!("{} = {}", v.label, v.value))
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
-        let mut t = match value {
-            toml::Value::Table(t) => t,
-            _ => return Err("internal: the cell is not a table".into()),
-        };
-        let take = |t: &mut toml::Table, k: &str| {
-            t.remove(k)
-                .unwrap_or(toml::Value::Table(Default::default()))
-        };
-        let scenario: Scenario =
-            take(&mut t, "scenario")
-                .try_into()
-                .map_err(|e: toml::de::Error| {
-                    format!(
-                        "cell {index} ({}): scenario: {}",
-                        describe(),
-                        e.to_string().trim_end()
-                    )
-                })?;
-        let shots: ShotsPattern =
-            take(&mut t, "shots")
-                .try_into()
-                .map_err(|e: toml::de::Error| {
-                    format!(
-                        "cell {index} ({}): shots: {}",
-                        describe(),
-                        e.to_string().trim_end()
-                    )
-                })?;
-        out.push(FieldCell {
-            index,
-            values,
-            scenario,
-            shots,
-        });
-    }
-    Ok(out)
-}
-
-/// What happened to one row (method or reference) in one trial.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct FieldRecord {
+/// What happened to one row (method or reference) in one trial: a row of the runner's
+/// per-cell files (`trials.csv` adds the axis values, the seed and the row's label).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct ShotsRecord {
     /// Cell index.
     pub cell: usize,
     /// Trial index.
@@ -507,17 +282,6 @@ pub struct FieldRecord {
     pub iterations: Option<usize>,
     /// Non-linear order used.
     pub order: Option<usize>,
-}
-
-/// A run's records, in (cell, trial, row) order.
-#[derive(Debug, Clone)]
-pub struct FieldRun {
-    /// The records.
-    pub records: Vec<FieldRecord>,
-    /// Threads of the pool.
-    pub threads: usize,
-    /// Wall seconds of the Monte-Carlo loop.
-    pub wall_s: f64,
 }
 
 /// The LOO-style statistic of one fixed calibration, nothing refitted: each grouped shot's
@@ -592,17 +356,17 @@ fn loo_of_directions(shots: &[Shot], w: &[Vector3<f64>]) -> Option<[f64; 3]> {
     ])
 }
 
-fn fixed_record(base: FieldRecord, r: Option<[f64; 3]>, what: &str) -> FieldRecord {
+fn fixed_record(base: ShotsRecord, r: Option<[f64; 3]>, what: &str) -> ShotsRecord {
     match r {
-        Some([mean, rms, max]) => FieldRecord {
-            outcome: crate::record::Outcome::Ok,
+        Some([mean, rms, max]) => ShotsRecord {
+            outcome: Outcome::Ok,
             loo_mean_deg: Some(mean),
             loo_rms_deg: Some(rms),
             loo_max_deg: Some(max),
             ..base
         },
-        None => FieldRecord {
-            outcome: crate::record::Outcome::Failed,
+        None => ShotsRecord {
+            outcome: Outcome::Failed,
             message: format!("{what}: a shot's calibrated fields are parallel or K is singular"),
             ..base
         },
@@ -610,11 +374,10 @@ fn fixed_record(base: FieldRecord, r: Option<[f64; 3]>, what: &str) -> FieldReco
 }
 
 /// One field method on one trial's shots.
-fn field_record(base: FieldRecord, m: &FieldMethod, shots: &Shots) -> FieldRecord {
-    use crate::record::Outcome;
+fn field_record(base: ShotsRecord, m: &ShotsMethod, shots: &Shots) -> ShotsRecord {
     let opts = m.options();
     let axis = shots.pointing_axis;
-    let failed = |msg: String| FieldRecord {
+    let failed = |msg: String| ShotsRecord {
         outcome: Outcome::Failed,
         message: msg,
         ..base.clone()
@@ -656,7 +419,7 @@ fn field_record(base: FieldRecord, m: &FieldMethod, shots: &Shots) -> FieldRecor
             loo.unconverged
         );
     }
-    FieldRecord {
+    ShotsRecord {
         outcome,
         message,
         loo_mean_deg: Some(loo.accuracy_deg),
@@ -669,6 +432,39 @@ fn field_record(base: FieldRecord, m: &FieldMethod, shots: &Shots) -> FieldRecor
         order: Some(loo.order),
         ..base
     }
+}
+
+/// Expected cost of each row of one trial, microseconds of one core, for the shard split
+/// (relative weights are what it needs): a method's leave-one-out is one refit per
+/// grouped shot (a joint refit of 24 shots about 0.3 ms; the ellipsoid and alignment
+/// stages a tenth of it; `auto` non-linear terms try three orders), the floor nothing,
+/// a stand reference its stand fit (`n`: training positions / 100) on its named-axis row.
+pub(crate) fn default_row_costs(sp: &ShotsPlan, pattern: &ShotsPattern, n: f64) -> Vec<f64> {
+    let shots = pattern.len() as f64 / 24.0;
+    let folds = (pattern.groups * pattern.per_group + 1) as f64;
+    let mut v: Vec<f64> = sp
+        .methods
+        .iter()
+        .map(|m| {
+            let refit = match m.stage {
+                Stage::Joint => 300.0,
+                _ => 30.0,
+            };
+            let tries = match m.nonlinear {
+                NonLinear::Auto { .. } => 3.0,
+                _ => 1.0,
+            };
+            refit * shots * folds * tries
+        })
+        .collect();
+    v.push(1.0);
+    if sp.stand {
+        for (_, spec) in stand_specs() {
+            v.push(crate::shard::default_fit_cost(&spec) * 1.4 * n);
+            v.push(1.0);
+        }
+    }
+    v
 }
 
 /// The stand methods of the comparison, with their row names: Method I joint (TRR on
@@ -717,126 +513,150 @@ fn stand_fit(
     }
 }
 
-/// Run every (cell, trial) on rayon; records come back in (cell, trial, row) order.
-pub fn run(plan: &FieldPlan) -> Result<FieldRun> {
-    use crate::record::Outcome;
-    let t0 = std::time::Instant::now();
-    let sims = plan
-        .cells
-        .iter()
-        .map(|c| {
-            Simulator::new(&c.scenario).map_err(|cause| Error::Simulator {
-                context: c.describe(),
-                cause,
-            })
-        })
-        .collect::<Result<Vec<_>>>()?;
-    let stand_methods = plan
-        .cells
-        .iter()
-        .map(|c| {
-            stand_specs()
-                .into_iter()
-                .map(|(name, spec)| {
-                    spec.build(&Site {
-                        b: c.scenario.b,
-                        dip_deg: c.scenario.dip_deg,
-                        identify: false,
-                    })
-                    .map_err(|e| Error::Invalid {
-                        file: plan.name.clone(),
-                        message: format!("{}: the stand method {name}: {e}", c.describe()),
-                    })
-                })
-                .collect::<Result<Vec<_>>>()
-        })
-        .collect::<Result<Vec<_>>>()?;
-    let jobs: Vec<(usize, usize)> = (0..plan.cells.len())
-        .flat_map(|c| (0..plan.trials).map(move |t| (c, t)))
-        .collect();
-    let n_rows = plan.rows().len();
-    let per: Vec<Vec<FieldRecord>> = jobs
-        .par_iter()
-        .map(|&(c, t)| {
-            let cell = &plan.cells[c];
-            let seed = plan.trial_seed(t);
-            let base = |row: usize| FieldRecord {
-                cell: c,
-                trial: t,
-                row,
-                ..FieldRecord::default()
-            };
-            let shots = match sims[c].shots(&cell.shots, seed) {
-                Ok(s) => s,
-                Err(e) => {
-                    return (0..n_rows)
-                        .map(|r| FieldRecord {
-                            outcome: Outcome::Failed,
-                            message: format!("simulate shots: {e}"),
-                            ..base(r)
+/// The shots trials of a plan: per cell its simulator and the stand methods of the
+/// comparison.
+pub struct ShotsTrials<'a> {
+    plan: &'a Plan,
+    shots: &'a ShotsPlan,
+    sims: Vec<Simulator>,
+    stand_methods: Vec<Vec<Box<dyn calib::Method + Send + Sync>>>,
+}
+
+impl<'a> ShotsTrials<'a> {
+    /// Build the simulators and stand methods of every cell of a shots plan.
+    pub fn new(plan: &'a Plan) -> Result<Self> {
+        let shots = plan.shots().ok_or_else(|| Error::Invalid {
+            file: plan.source.clone(),
+            message: "not a shots experiment (it has no [shots])".into(),
+        })?;
+        let stand_methods = plan
+            .cells
+            .iter()
+            .map(|c| {
+                stand_specs()
+                    .into_iter()
+                    .map(|(name, spec)| {
+                        spec.build(&Site {
+                            b: c.scenario.b,
+                            dip_deg: c.scenario.dip_deg,
+                            identify: false,
                         })
-                        .collect();
-                }
-            };
-            let mut out: Vec<FieldRecord> = plan
-                .methods
-                .iter()
-                .enumerate()
-                .map(|(i, m)| field_record(base(i), m, &shots))
-                .collect();
-            let k = plan.methods.len();
-            // With a temperature drift the true calibration differs per shot: the floor
-            // takes each shot's own (drifted) truth.
-            let floor = if cell.scenario.temperature.is_some() {
-                floor_loo(&shots, cell.scenario.interference.map_or(0.0, |i| i.axial))
-            } else {
-                fixed_loo(
-                    &shots.shots,
-                    &shots.errors.acc,
-                    &shots.errors.mag,
-                    &shots.pointing,
-                )
-            };
-            out.push(fixed_record(base(k), floor, "noise floor"));
-            if plan.stand {
-                for (s, method) in stand_methods[c].iter().enumerate() {
-                    let (named_row, true_row) = (k + 1 + 2 * s, k + 2 + 2 * s);
-                    match stand_fit(&sims[c], method.as_ref(), seed) {
-                        Ok((acc, mag, ok, status)) => {
-                            let named = shots.pointing_axis.unit();
-                            for (row, p) in [(named_row, named), (true_row, shots.pointing)] {
-                                let mut r = fixed_record(
-                                    base(row),
-                                    fixed_loo(&shots.shots, &acc, &mag, &p),
-                                    "stand",
-                                );
-                                if !ok && r.outcome == Outcome::Ok {
-                                    r.outcome = Outcome::NotConverged;
-                                    r.message = format!("stand solve: {status}");
-                                }
-                                out.push(r);
+                        .map_err(|e| Error::Invalid {
+                            file: plan.source.clone(),
+                            message: format!("{}: the stand method {name}: {e}", c.describe()),
+                        })
+                    })
+                    .collect::<Result<Vec<_>>>()
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(Self {
+            plan,
+            shots,
+            sims: crate::runner::simulators(plan)?,
+            stand_methods,
+        })
+    }
+}
+
+impl Trials for ShotsTrials<'_> {
+    type Record = ShotsRecord;
+    type Buffers = ();
+
+    fn run_trial(
+        &self,
+        c: usize,
+        t: usize,
+        seed: u64,
+        _: &mut (),
+        times: &mut PhaseTimes,
+        per_row: &mut [f64],
+    ) -> Vec<ShotsRecord> {
+        let cell = &self.plan.cells[c];
+        let n_rows = per_row.len();
+        let base = |row: usize| ShotsRecord {
+            cell: c,
+            trial: t,
+            row,
+            ..ShotsRecord::default()
+        };
+        let t0 = Instant::now();
+        let pattern = cell.shots.as_ref().unwrap_or(&self.shots.pattern);
+        let shots = match self.sims[c].shots(pattern, seed) {
+            Ok(s) => s,
+            Err(e) => {
+                return (0..n_rows)
+                    .map(|r| ShotsRecord {
+                        outcome: Outcome::Failed,
+                        message: format!("simulate shots: {e}"),
+                        ..base(r)
+                    })
+                    .collect();
+            }
+        };
+        times.simulate += t0.elapsed().as_secs_f64();
+        let mut clock = Instant::now();
+        let mut lap = |row: usize, times: &mut PhaseTimes| {
+            let dt = clock.elapsed().as_secs_f64();
+            clock = Instant::now();
+            times.fit += dt;
+            if let Some(p) = per_row.get_mut(row) {
+                *p += dt;
+            }
+        };
+        let mut out: Vec<ShotsRecord> = Vec::with_capacity(n_rows);
+        for (i, m) in self.shots.methods.iter().enumerate() {
+            out.push(field_record(base(i), m, &shots));
+            lap(i, times);
+        }
+        let k = self.shots.methods.len();
+        // With a temperature drift the true calibration differs per shot: the floor takes
+        // each shot's own (drifted) truth.
+        let floor = if cell.scenario.temperature.is_some() {
+            floor_loo(&shots, cell.scenario.interference.map_or(0.0, |i| i.axial))
+        } else {
+            fixed_loo(
+                &shots.shots,
+                &shots.errors.acc,
+                &shots.errors.mag,
+                &shots.pointing,
+            )
+        };
+        out.push(fixed_record(base(k), floor, "noise floor"));
+        lap(k, times);
+        if self.shots.stand {
+            for (s, method) in self.stand_methods[c].iter().enumerate() {
+                let (named_row, true_row) = (k + 1 + 2 * s, k + 2 + 2 * s);
+                match stand_fit(&self.sims[c], method.as_ref(), seed) {
+                    Ok((acc, mag, ok, status)) => {
+                        let named = shots.pointing_axis.unit();
+                        for (row, p) in [(named_row, named), (true_row, shots.pointing)] {
+                            let mut r = fixed_record(
+                                base(row),
+                                fixed_loo(&shots.shots, &acc, &mag, &p),
+                                "stand",
+                            );
+                            if !ok && r.outcome == Outcome::Ok {
+                                r.outcome = Outcome::NotConverged;
+                                r.message = format!("stand solve: {status}");
                             }
+                            out.push(r);
                         }
-                        Err(e) => {
-                            for row in [named_row, true_row] {
-                                out.push(FieldRecord {
-                                    outcome: Outcome::Failed,
-                                    message: e.clone(),
-                                    ..base(row)
-                                });
-                            }
+                    }
+                    Err(e) => {
+                        for row in [named_row, true_row] {
+                            out.push(ShotsRecord {
+                                outcome: Outcome::Failed,
+                                message: e.clone(),
+                                ..base(row)
+                            });
                         }
                     }
                 }
+                lap(named_row, times);
             }
-            out
-        })
-        .collect();
-    Ok(FieldRun {
-        records: per.into_iter().flatten().collect(),
-        threads: rayon::current_num_threads(),
-        wall_s: t0.elapsed().as_secs_f64(),
-    })
+        }
+        out
+    }
 }
 
 /// Per (cell, row): counts and intervals over the converged trials.
@@ -879,12 +699,14 @@ pub struct RowSummary {
 }
 
 /// Summaries per (cell, row), in that order.
-pub fn summarise(plan: &FieldPlan, run: &FieldRun) -> Vec<RowSummary> {
-    use crate::record::Outcome;
+pub fn summarise(plan: &Plan, run: &RunOutput<ShotsRecord>) -> Vec<RowSummary> {
+    let Some(sp) = plan.shots() else {
+        return Vec::new();
+    };
     let rows = plan.rows();
     let n_rows = rows.len();
-    let floor_row = plan.methods.len();
-    let joint_row = plan.methods.iter().position(FieldMethod::is_plain_joint);
+    let floor_row = sp.methods.len();
+    let joint_row = sp.methods.iter().position(ShotsMethod::is_plain_joint);
     let pairs: Vec<(usize, usize)> = (0..plan.cells.len())
         .flat_map(|c| (0..n_rows).map(move |r| (c, r)))
         .collect();
@@ -894,7 +716,7 @@ pub fn summarise(plan: &FieldPlan, run: &FieldRun) -> Vec<RowSummary> {
         .map(|&(c, r)| {
             let cell = &run.records[c * per_cell..(c + 1) * per_cell];
             let at = |t: usize, row: usize| &cell[t * n_rows + row];
-            let mine: Vec<&FieldRecord> = (0..plan.trials).map(|t| at(t, r)).collect();
+            let mine: Vec<&ShotsRecord> = (0..plan.trials).map(|t| at(t, r)).collect();
             let count = |k: Outcome| mine.iter().filter(|x| x.outcome == k).count();
             let reasons = crate::stats::tally(
                 mine.iter()
@@ -908,7 +730,7 @@ pub fn summarise(plan: &FieldPlan, run: &FieldRun) -> Vec<RowSummary> {
             let ok: Vec<usize> = (0..plan.trials)
                 .filter(|&t| at(t, r).outcome == Outcome::Ok)
                 .collect();
-            let vals = |f: &dyn Fn(&FieldRecord) -> Option<f64>| -> Vec<f64> {
+            let vals = |f: &dyn Fn(&ShotsRecord) -> Option<f64>| -> Vec<f64> {
                 ok.iter().filter_map(|&t| f(at(t, r))).collect()
             };
             let seed =
@@ -942,7 +764,7 @@ pub fn summarise(plan: &FieldPlan, run: &FieldRun) -> Vec<RowSummary> {
                 .collect();
             let mut orders: Vec<(usize, usize)> = Vec::new();
             if matches!(
-                plan.methods.get(r).map(|m| m.nonlinear),
+                sp.methods.get(r).map(|m| m.nonlinear),
                 Some(NonLinear::Auto { .. })
             ) {
                 for &t in &ok {
@@ -1011,7 +833,7 @@ fn opt(x: Option<f64>, digits: usize) -> String {
 }
 
 /// A cell's axis values: as written (CSV) or as tables show them (`shown`).
-fn axis_values(plan: &FieldPlan, c: usize, shown: bool) -> Vec<String> {
+fn axis_values(plan: &Plan, c: usize, shown: bool) -> Vec<String> {
     let n = plan.sweep.as_ref().map_or(0, |s| s.axes.len());
     (0..n)
         .map(|a| {
@@ -1030,7 +852,7 @@ fn axis_values(plan: &FieldPlan, c: usize, shown: bool) -> Vec<String> {
         .collect()
 }
 
-fn axis_labels(plan: &FieldPlan) -> Vec<String> {
+fn axis_labels(plan: &Plan) -> Vec<String> {
     plan.sweep
         .as_ref()
         .map(|s| s.axes.iter().map(|a| a.label()).collect())
@@ -1038,7 +860,11 @@ fn axis_labels(plan: &FieldPlan) -> Vec<String> {
 }
 
 /// Write `summary.md`, `summary.csv`, `trials.csv` (and the figures of a sweep) into `out`.
-pub fn export(plan: &FieldPlan, run: &FieldRun, out: &Path) -> Result<Headline> {
+pub fn export(plan: &Plan, run: &RunOutput<ShotsRecord>, out: &Path) -> Result<Headline> {
+    let sp = plan.shots().ok_or_else(|| Error::Invalid {
+        file: plan.source.clone(),
+        message: "not a shots experiment".into(),
+    })?;
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let summary = summarise(plan, run);
     let rows = plan.rows();
@@ -1156,11 +982,8 @@ pub fn export(plan: &FieldPlan, run: &FieldRun, out: &Path) -> Result<Headline> 
     )?;
 
     // headline
-    let joint_row = plan.methods.iter().position(FieldMethod::is_plain_joint);
-    let ell_row = plan
-        .methods
-        .iter()
-        .position(|m| m.stage == Stage::Ellipsoid);
+    let joint_row = sp.methods.iter().position(ShotsMethod::is_plain_joint);
+    let ell_row = sp.methods.iter().position(|m| m.stage == Stage::Ellipsoid);
     let mut head = Headline::default();
     for c in 0..plan.cells.len() {
         let find =
@@ -1181,7 +1004,7 @@ pub fn export(plan: &FieldPlan, run: &FieldRun, out: &Path) -> Result<Headline> 
         md.push_str(plan.description.trim());
         md.push_str("\n\n");
     }
-    let p = &plan.shots;
+    let p = &sp.pattern;
     md.push_str(&format!(
         "{} cell(s) x {} trials, seed {} (trial t seeded by `derive_seed({}, [t])`: the same \
 device in every cell). Shots per device: {} free + {} groups x {} rolled by {} deg about the \
@@ -1231,7 +1054,7 @@ explained under the table, never averaged in.\n\n",
         },
         plan.scenario.train_positions,
         stats::RESAMPLES,
-        joint_row.map_or("joint", |j| plan.methods[j].label.as_str()),
+        joint_row.map_or("joint", |j| sp.methods[j].label.as_str()),
     ));
     let mut cols: Vec<String> = labels.clone();
     for c in [
@@ -1302,10 +1125,12 @@ explained under the table, never averaged in.\n\n",
         ));
     }
     write(&out.join("summary.md"), md.as_bytes())?;
+    crate::sweep::write_timings(out, &rows, run)?;
     head.files = vec![
         "summary.md".into(),
         "summary.csv".into(),
         "trials.csv".into(),
+        "timings.csv".into(),
     ];
     head.files.extend(figures(plan, &summary, out)?);
     Ok(head)
@@ -1314,15 +1139,15 @@ explained under the table, never averaged in.\n\n",
 /// One figure per sweep axis (per combination of the other axes in a grid): the mean LOO
 /// accuracy of every row against the axis, with its 95% bootstrap band; the noise floor
 /// dashed.
-fn figures(plan: &FieldPlan, summary: &[RowSummary], out: &Path) -> Result<Vec<String>> {
-    let Some(sweep) = &plan.sweep else {
+fn figures(plan: &Plan, summary: &[RowSummary], out: &Path) -> Result<Vec<String>> {
+    let (Some(sweep), Some(sp)) = (&plan.sweep, plan.shots()) else {
         return Ok(Vec::new());
     };
     let rows = plan.rows();
-    let floor_row = plan.methods.len();
+    let floor_row = sp.methods.len();
     let mut files = Vec::new();
     for (a, axis) in sweep.axes.iter().enumerate() {
-        let mut groups: Vec<(String, Vec<&FieldCell>)> = Vec::new();
+        let mut groups: Vec<(String, Vec<&Cell>)> = Vec::new();
         for c in &plan.cells {
             if !c.values.iter().any(|v| v.axis == a) {
                 continue;
@@ -1424,40 +1249,43 @@ fn figures(plan: &FieldPlan, summary: &[RowSummary], out: &Path) -> Result<Vec<S
 #[cfg(test)]
 mod tests {
     use super::*;
+    use simulator::Scenario;
 
     /// The temperature experiment parses, and a short run of it fits both methods.
     #[test]
     fn temperature_experiment_runs() {
         let path =
             Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/field_temperature.toml");
-        let mut plan = FieldPlan::load(&path).unwrap();
+        let mut plan = Plan::load(&path).unwrap();
         assert_eq!(plan.cells.len(), 2);
-        assert_eq!(plan.methods[0].temperature, TemperatureOrder::None);
-        assert_eq!(plan.methods[1].temperature, TemperatureOrder::Linear);
-        assert!(plan.methods[0].is_plain_joint() && !plan.methods[1].is_plain_joint());
+        let m = &plan.shots().unwrap().methods;
+        assert_eq!(m[0].temperature, TemperatureOrder::None);
+        assert_eq!(m[1].temperature, TemperatureOrder::Linear);
+        assert!(m[0].is_plain_joint() && !m[1].is_plain_joint());
         plan.trials = 2;
-        let run = run(&plan).unwrap();
+        let run = crate::runner::run_shots(&plan, &Default::default()).unwrap();
         for r in &run.records {
-            assert_eq!(r.outcome, crate::record::Outcome::Ok, "{r:?}");
+            assert_eq!(r.outcome, Outcome::Ok, "{r:?}");
         }
     }
 
     #[test]
     fn temperature_key_errors() {
-        let base = "name = \"t\"\n[[methods]]\nstage = \"joint\"\ntemperature = \"linear\"\n";
-        let e = FieldPlan::from_toml(base, "t.toml")
-            .unwrap_err()
-            .to_string();
+        let base = "name = \"t\"\nkind = \"shots\"\n[[methods]]\nstage = \"joint\"\ntemperature = \"linear\"\n";
+        let e = Plan::from_toml(base, "t.toml").unwrap_err().to_string();
         assert!(e.contains("the shots have no temperatures"), "{e}");
         let with_t =
             format!("{base}[scenario.temperature]\nrange_c = [20.0, 150.0]\nreference_c = 20.0\n");
-        let plan = FieldPlan::from_toml(&with_t, "t.toml").unwrap();
-        assert_eq!(plan.methods[0].label, "joint, temperature linear");
-        let e = FieldPlan::from_toml(&with_t.replace("\"joint\"", "\"aligned\""), "t.toml")
+        let plan = Plan::from_toml(&with_t, "t.toml").unwrap();
+        assert_eq!(
+            plan.shots().unwrap().methods[0].label,
+            "joint, temperature linear"
+        );
+        let e = Plan::from_toml(&with_t.replace("\"joint\"", "\"aligned\""), "t.toml")
             .unwrap_err()
             .to_string();
         assert!(e.contains("joint refinement only"), "{e}");
-        let e = FieldPlan::from_toml(&with_t.replace("\"linear\"", "\"cubic\""), "t.toml")
+        let e = Plan::from_toml(&with_t.replace("\"linear\"", "\"cubic\""), "t.toml")
             .unwrap_err()
             .to_string();
         assert!(e.contains("cubic"), "{e}");
