@@ -278,7 +278,8 @@ pub struct DocError {
 }
 
 impl DocError {
-    pub(crate) fn new(key: impl Into<String>, problem: impl Into<String>) -> Self {
+    /// The problem `problem` at key `key`.
+    pub fn new(key: impl Into<String>, problem: impl Into<String>) -> Self {
         Self {
             key: key.into(),
             problem: problem.into(),
@@ -333,7 +334,7 @@ pub type Result<T> = std::result::Result<T, Error>;
 /// A piece of user text fit for an error message: control characters escaped, at most
 /// `max` characters after escaping (then `...`), so a message never echoes a binary file or a 300-digit
 /// number back.
-pub(crate) fn excerpt(s: &str, max: usize) -> String {
+pub fn excerpt(s: &str, max: usize) -> String {
     let mut out = String::new();
     for c in s.chars() {
         if out.chars().count() >= max {

@@ -10,5 +10,6 @@ mod table;
 pub mod units;
 
 pub use error::{CsvError, DocError, Error, OutputError, ParamsError, Result};
-pub use params::{ParamsFile, Temperature};
+pub use params::Temperature;
+pub use table::fmt_f64;
 pub use units::{AccUnit, Units};

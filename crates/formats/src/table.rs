@@ -263,7 +263,7 @@ impl Row<'_> {
 /// A float as CSV text: the shortest decimal that reads back to the same double, in plain
 /// notation for every magnitude a reading has (the bytes earlier versions wrote) and in
 /// exponent notation below 1e-30 or from 1e16 on (never hundreds of digits).
-pub(crate) fn fmt_f64(x: f64) -> String {
+pub fn fmt_f64(x: f64) -> String {
     let a = x.abs();
     if a == 0.0 || (1e-30..1e16).contains(&a) || !x.is_finite() {
         x.to_string()

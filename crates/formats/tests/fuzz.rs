@@ -1,12 +1,11 @@
-//! A mutation fuzzer over the three readers: 15,000 cases in all (5,000 each for stand CSV,
-//! shots CSV and parameter JSON), from real files mutated by byte flips, truncations,
+//! A mutation fuzzer over the CSV readers: 10,000 cases in all (5,000 each for stand CSV
+//! and shots CSV; the parameter JSON's, which needs the calibration types, is in
+//! `calib/tests/params_fuzz.rs`), from real files mutated by byte flips, truncations,
 //! duplicated or deleted lines, inserted bytes and numbers replaced by extreme ones. No
 //! reader may panic, and every `Ok` holds only finite numbers (and in-range angles).
 //! Deterministic: a fixed ChaCha seed per target. Each target also checks that a fair share
 //! of its mutants still parse, so the fuzzer reaches past the first syntax check.
 
-use calib::{Calibration, FitReport};
-use formats::params::ParamsFile;
 use formats::{shots, stand};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
@@ -244,90 +243,4 @@ fn fuzz_shots_csv_5000_cases() {
         })
         .unwrap();
     assert_reached(&parsed, "shots CSV");
-}
-
-fn report_finite(r: &FitReport) -> bool {
-    let stats = |s: &Option<calib::ErrorStats>| {
-        s.as_ref()
-            .is_none_or(|s| finite([s.mean, s.std, s.min, s.max, s.rms, s.p95]))
-    };
-    r.stages
-        .iter()
-        .all(|s| finite([s.initial_cost, s.final_cost, s.optimality, s.time_s]))
-        && finite(r.parameters.iter().map(|p| p.1))
-        && stats(&r.train_inclination)
-        && stats(&r.train_azimuth)
-        && r.equioscillation.is_none_or(|e| e.tolerance.is_finite())
-        && r.identifiability.as_ref().is_none_or(|id| {
-            finite(id.singular_values.iter().copied())
-                && finite(id.condition)
-                && id.directions.iter().all(|d| {
-                    finite(d.components.iter().map(|c| c.1))
-                        && finite([d.relative_singular_value, d.inclination_rms_deg_per_unit])
-                        && finite(d.azimuth_rms_deg_per_unit)
-                })
-        })
-}
-
-fn calibration_finite(c: &Calibration) -> bool {
-    match c {
-        Calibration::Sensor(s) => {
-            finite(s.acc.k.iter().chain(s.acc.o.iter()).copied())
-                && s.mag
-                    .as_ref()
-                    .is_none_or(|m| finite(m.k.iter().chain(m.o.iter()).copied()))
-        }
-        Calibration::Rbf(r) => {
-            let n = &r.network;
-            finite(
-                n.centres()
-                    .iter()
-                    .chain(n.b())
-                    .chain(n.weights())
-                    .chain(n.bias())
-                    .copied(),
-            )
-        }
-    }
-}
-
-#[test]
-fn fuzz_params_json_5000_cases() {
-    // Version 1 as the old code wrote it, and the same files as version 2.
-    let mut bases: Vec<Vec<u8>> = [
-        "v1_symmetric_tilt.json",
-        "v1_sqp_joint.json",
-        "v1_axes_joint.json",
-        "v1_rbf.json",
-    ]
-    .iter()
-    .map(|n| fixture(n))
-    .collect();
-    let v2: Vec<Vec<u8>> = bases
-        .iter()
-        .map(|b| {
-            let p = ParamsFile::parse(b, Path::new("base.json")).unwrap();
-            p.to_json(Path::new("base.json")).unwrap().into_bytes()
-        })
-        .collect();
-    bases.extend(v2);
-    let strategy = (0..bases.len(), prop::collection::vec(mutation(), 1..5));
-    let parsed = std::cell::Cell::new(0);
-    runner(3)
-        .run(&strategy, |(which, muts)| {
-            let bytes = apply(&bases[which], &muts);
-            if let Ok(p) = ParamsFile::parse(&bytes, Path::new("fuzz.json")) {
-                parsed.set(parsed.get() + 1);
-                check(
-                    calibration_finite(&p.calibration) && report_finite(&p.report),
-                    "a parameter file with a non-finite value",
-                )?;
-                if let Some(t) = &p.temperature {
-                    check(t.t0_c.is_finite(), "non-finite t0")?;
-                }
-            }
-            Ok(())
-        })
-        .unwrap();
-    assert_reached(&parsed, "params JSON");
 }

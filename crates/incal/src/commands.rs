@@ -2,9 +2,9 @@
 //! libraries (`formats` for the files, `harness` for the plans, runs and exporters).
 
 use anyhow::{Context, Result, bail};
+use calib::ParamsFile;
 use calib::{Calibration, FitData, Site};
 use clap::Args;
-use formats::params::ParamsFile;
 use formats::stand::{self, StandRow};
 use harness::{MethodFlags, MethodPlan, Plan, PlanBuilder, RunOptions};
 use simulator::{Role, Set, Simulator};

@@ -1,10 +1,11 @@
 //! Parameter files: version 2 writes rows, reads back losslessly; version 1 reads the way it
 //! was written; every error names its key.
 
+use calib::ParamsFile;
 use calib::report::Termination;
 use calib::{Calibration, ErrorStats, FitReport, RbfCalibration, SensorCalibration, SolverReport};
 use formats::ParamsError;
-use formats::params::{FORMAT, FORMAT_V1, ParamsFile, SensorTemperature, Temperature};
+use formats::params::{FORMAT, FORMAT_V1, SensorTemperature, Temperature};
 use model::{Parameterisation, SensorErrors};
 use nalgebra::{Matrix3, Vector3};
 use serde_json::Value;
@@ -12,7 +13,7 @@ use std::path::{Path, PathBuf};
 
 fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fixtures")
+        .join("../formats/tests/fixtures")
         .join(name)
 }
 
