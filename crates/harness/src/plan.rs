@@ -129,6 +129,13 @@ pub struct MethodFlags {
     /// Weight of the magnitude rows |G| - 1 and (|M| - B) / B (fixes the scales angles ignore).
     #[cfg_attr(feature = "cli", arg(long, allow_negative_numbers = true))]
     pub magnitude_weight: Option<f64>,
+    /// Weights of the tilt and azimuth rows of the joint objective, `TILT,AZ` (default 1,1).
+    #[cfg_attr(feature = "cli", arg(long, value_name = "TILT,AZ", value_parser = parse_pair))]
+    pub joint_weights: Option<[f64; 2]>,
+    /// Initial guess of the sensor-model fits, `KG,KM`: `Kg = KG I`, `Km = KM I`
+    /// (default 9.8,0.65: readings in m/s^2 and a field of B = 1 read as 0.65).
+    #[cfg_attr(feature = "cli", arg(long, value_name = "KG,KM", value_parser = parse_pair))]
+    pub initial: Option<[f64; 2]>,
     /// Weight of the dip rows asin(G.M / |G||M|) - DIP (fixes the axial-offset valley).
     #[cfg_attr(feature = "cli", arg(long, allow_negative_numbers = true))]
     pub dip_weight: Option<f64>,
@@ -167,6 +174,9 @@ pub struct MethodFlags {
     /// RBF OLS neuron budget.
     #[cfg_attr(feature = "cli", arg(long))]
     pub max_neurons: Option<usize>,
+    /// RBF: standardise each input to zero mean and unit spread before the network.
+    #[cfg_attr(feature = "cli", arg(long))]
+    pub standardise: bool,
     /// How far the field method goes: ellipsoid, aligned, joint (the default).
     #[cfg_attr(feature = "cli", arg(long, value_parser = parse::<calib::FieldStage>))]
     pub stage: Option<calib::FieldStage>,
@@ -186,6 +196,24 @@ where
     T::Err: std::fmt::Display,
 {
     s.parse::<T>().map_err(|e| e.to_string())
+}
+
+/// Two numbers `A,B` (a flag's pair of values).
+#[cfg(feature = "cli")]
+fn parse_pair(s: &str) -> std::result::Result<[f64; 2], String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let num = |t: &str| {
+        t.parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| format!("`{t}` is not a finite number"))
+    };
+    match parts.as_slice() {
+        [a, b] => Ok([num(a)?, num(b)?]),
+        _ => Err(format!(
+            "`{s}`: expected two numbers separated by a comma, e.g. 1,0.5"
+        )),
+    }
 }
 
 impl MethodFlags {
@@ -222,6 +250,20 @@ impl MethodFlags {
             self.magnitude_weight.map(toml::Value::Float),
         );
         put("dip_weight", self.dip_weight.map(toml::Value::Float));
+        put(
+            "joint_weights",
+            self.joint_weights
+                .map(|[a, b]| toml::Value::Array(vec![a.into(), b.into()])),
+        );
+        put(
+            "initial",
+            self.initial.map(|[kg, km]| {
+                let mut t = toml::Table::new();
+                t.insert("kg".into(), kg.into());
+                t.insert("km".into(), km.into());
+                toml::Value::Table(t)
+            }),
+        );
         put("temperature", s(self.temperature.map(|x| x.name().into())));
         put("row_weights", s(self.row_weights.map(|x| x.name().into())));
         put("sigma_g", self.sigma_g.map(toml::Value::Float));
@@ -238,6 +280,10 @@ impl MethodFlags {
         put(
             "max_neurons",
             self.max_neurons.map(|n| toml::Value::Integer(n as i64)),
+        );
+        put(
+            "standardise",
+            self.standardise.then_some(toml::Value::Boolean(true)),
         );
         put("stage", s(self.stage.map(|x| x.name().into())));
         put(
