@@ -91,7 +91,7 @@ impl ParamsFile {
             problem: e.problem,
         };
         match doc {
-            Document::V2(doc) => Self::try_from(&doc).map_err(invalid),
+            Document::V2(doc) => Self::try_from(doc.as_ref()).map_err(invalid),
             Document::V1(doc) => Ok(Self {
                 format: FORMAT_V1.into(),
                 calibration: calibration_v1(&doc.calibration).map_err(invalid)?,

@@ -3,7 +3,7 @@
 //! agree on every key, unit and default.
 
 use crate::error::{Error, Result};
-use crate::shots::ShotsMethod;
+pub use crate::shots_plan::ShotsPlan;
 use calib::{MethodSpec, Site};
 use serde::{Deserialize, Serialize};
 use simulator::{Scenario, ShotsPattern};
@@ -387,18 +387,6 @@ pub enum Kind {
     Shots(ShotsPlan),
 }
 
-/// The part of a shots experiment a stand experiment does not have.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ShotsPlan {
-    /// How the base cell's shots are taken (`[shots]`).
-    pub pattern: ShotsPattern,
-    /// The shots calibrations compared (`[[methods]]`).
-    pub methods: Vec<ShotsMethod>,
-    /// Whether the stand comparison runs (the same seed's stand, Method I joint and the
-    /// vector calibration, applied to the shots).
-    pub stand: bool,
-}
-
 /// Builds a [`Plan`] from an experiment TOML, with the command line's overrides.
 #[derive(Debug, Clone)]
 pub struct PlanBuilder {
@@ -526,7 +514,12 @@ impl PlanBuilder {
                 Kind::Stand,
             ),
             Some(pattern) => {
-                let methods = crate::shots::methods(&d.methods, &cells).map_err(&invalid)?;
+                let methods = crate::shots_plan::methods(&d.methods).map_err(&invalid)?;
+                for c in &cells {
+                    let shots = c.shots.as_ref().unwrap_or(&pattern);
+                    crate::shots_plan::check_cell(&c.describe(), &c.scenario, shots, &methods)
+                        .map_err(&invalid)?;
+                }
                 (
                     Vec::new(),
                     Kind::Shots(ShotsPlan {

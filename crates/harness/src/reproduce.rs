@@ -673,7 +673,7 @@ fn fit_timings(methods: &[PreparedMethod], one: &[Outcome], run: &RunOutput) -> 
         }
     }
     let labels: Vec<String> = methods.iter().map(|m| m.label.clone()).collect();
-    crate::sweep::runner_timings(&mut t, &labels, run);
+    crate::timings::rows(&mut t, &labels, run);
     t.to_csv().map_err(|cause| Error::Csv {
         what: "timings.csv".into(),
         cause,

@@ -9,10 +9,9 @@
 //! `resume` keeps exactly the cells whose manifest and file agree with this plan.
 
 use crate::error::{Error, Result};
-use crate::plan::{Kind, Plan};
+use crate::plan::Plan;
 use crate::progress::Progress;
 use crate::record::TrialRecord;
-use crate::shots::{ShotsRecord, ShotsTrials};
 use crate::stats::fnv1a;
 pub use crate::trial::PhaseTimes;
 use crate::trial::{self, Buffers, CellMethods, Fitted};
@@ -119,18 +118,6 @@ impl Record for TrialRecord {
     }
     fn is_row(&self, _: usize, label: &str) -> bool {
         self.method == label
-    }
-}
-
-impl Record for ShotsRecord {
-    fn cell(&self) -> usize {
-        self.cell
-    }
-    fn trial(&self) -> usize {
-        self.trial
-    }
-    fn is_row(&self, index: usize, _: &str) -> bool {
-        self.row == index
     }
 }
 
@@ -367,83 +354,6 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunOutput> {
         });
     }
     Ok(out)
-}
-
-/// Run a shots plan.
-pub fn run_shots(plan: &Plan, opts: &RunOptions) -> Result<RunOutput<ShotsRecord>> {
-    let trials = ShotsTrials::new(plan)?;
-    run_trials(plan, &trials, opts)
-}
-
-/// The records of a run of either kind.
-pub enum AnyRun {
-    /// A stand plan's.
-    Stand(RunOutput),
-    /// A shots plan's.
-    Shots(RunOutput<ShotsRecord>),
-}
-
-impl AnyRun {
-    /// Cells kept from an earlier run.
-    pub fn resumed(&self) -> usize {
-        match self {
-            Self::Stand(r) => r.resumed,
-            Self::Shots(r) => r.resumed,
-        }
-    }
-
-    /// Cell files of an earlier run that did not match and were recomputed.
-    pub fn damaged(&self) -> &[PathBuf] {
-        match self {
-            Self::Stand(r) => &r.damaged,
-            Self::Shots(r) => &r.damaged,
-        }
-    }
-
-    /// Per cell timings.
-    pub fn timings(&self) -> &[CellTiming] {
-        match self {
-            Self::Stand(r) => &r.timings,
-            Self::Shots(r) => &r.timings,
-        }
-    }
-
-    /// Wall seconds of the Monte-Carlo loop and worker threads.
-    pub fn loop_and_threads(&self) -> (f64, usize) {
-        match self {
-            Self::Stand(r) => (r.loop_s, r.threads),
-            Self::Shots(r) => (r.loop_s, r.threads),
-        }
-    }
-
-    /// The records as CSV (the runner's columns).
-    pub fn records_csv(&self, what: &str) -> Result<Vec<u8>> {
-        match self {
-            Self::Stand(r) => records_csv::<_, TrialRecord>(&r.records, what),
-            Self::Shots(r) => records_csv::<_, ShotsRecord>(&r.records, what),
-        }
-    }
-
-    /// Records in all.
-    pub fn len(&self) -> usize {
-        match self {
-            Self::Stand(r) => r.records.len(),
-            Self::Shots(r) => r.records.len(),
-        }
-    }
-
-    /// No records.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-}
-
-/// Run a plan of either kind.
-pub fn run_any(plan: &Plan, opts: &RunOptions) -> Result<AnyRun> {
-    Ok(match plan.kind {
-        Kind::Stand => AnyRun::Stand(run(plan, opts)?),
-        Kind::Shots(_) => AnyRun::Shots(run_shots(plan, opts)?),
-    })
 }
 
 /// The one Monte-Carlo loop: every (cell, trial) of the plan (of the shard) through

@@ -19,11 +19,13 @@
 //! `timings.json` (the runner's account) and `cells/` (the runner's resume state, scoped to
 //! the shard).
 
+pub use crate::cost::default_fit_cost;
+use crate::kinds::AnyRun;
 use crate::plan::{Kind, Plan, PlanBuilder};
-use crate::runner::{self, AnyRun, CellTiming, Record, RunOptions, RunOutput};
+use crate::runner::{self, CellTiming, Record, RunOptions, RunOutput};
 use crate::stats::fnv1a;
 use calib::MethodSpec;
-use calib::spec::{LossName, RbfDesign};
+use calib::spec::RbfDesign;
 use formats::atomic;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -336,73 +338,6 @@ pub struct CostModel {
     pub source: String,
 }
 
-/// Fitting cost of one trial of a method at 100 training positions per set, microseconds
-/// of one core: the default table, from the measured thread seconds of this harness's
-/// sweeps (Method I on `tilt` about 0.2 ms; `joint` fits both sensors on both sets,
-/// 5x; `two-stage` two smaller solves, 2.3x; Method II a minimax SQP after its Method I
-/// start; RBF one dense solve). Relative weights are what the split needs; absolute values
-/// only make `--plan`'s table-based estimate plausible.
-pub fn default_fit_cost(spec: &MethodSpec) -> f64 {
-    use calib::Objective::*;
-    let trr = |o: calib::Objective| match o {
-        Tilt => 200.0,
-        Azimuth => 300.0,
-        Joint => 1000.0,
-        TwoStage => 450.0,
-    };
-    let param = |p: model::Parameterisation| match p {
-        model::Parameterisation::Symmetric => 1.0,
-        model::Parameterisation::Full | model::Parameterisation::Axes => 1.4,
-    };
-    match spec {
-        // a closed-form fit: about a tenth of a Method I tilt solve
-        MethodSpec::Vector(_) => 0.1,
-        MethodSpec::Trr(s) => {
-            let loss = if s.loss == LossName::Linear { 1.0 } else { 1.5 };
-            // noise weights: two passes
-            let passes = if s.row_weights == calib::spec::RowWeights::Unit {
-                1.0
-            } else {
-                2.0
-            };
-            trr(s.objective) * param(s.param) * loss * passes
-        }
-        // two passes of a joint-sized problem with five rows per position
-        MethodSpec::Invariant(s) => 2.0 * trr(Joint) * param(s.param),
-        // two ellipsoid fits, then a joint-sized problem over 24 + parameters
-        MethodSpec::Field(s) => match s.stage {
-            calib::FieldStage::Joint => 2.0 * trr(Joint),
-            _ => 0.2,
-        },
-        MethodSpec::Sqp(s) => {
-            let start = if s.start_spec().is_some() {
-                trr(s.objective)
-            } else {
-                0.0
-            };
-            (start + 1.5 * trr(s.objective)) * param(s.param)
-        }
-        MethodSpec::Rbf(s) => {
-            let base = match s.rbf_design {
-                RbfDesign::Exact | RbfDesign::Ridge => 600.0,
-                RbfDesign::Ols => 900.0,
-            };
-            // cross-validation: leave-one-out over every candidate spread (x lambda)
-            let cv = if s.cv {
-                let lambdas = if s.rbf_design == RbfDesign::Ols {
-                    1
-                } else {
-                    calib::rbf_comp::CV_LAMBDAS.len()
-                };
-                (calib::rbf_comp::CV_SPREADS.len() * lambdas) as f64
-            } else {
-                1.0
-            };
-            base * cv
-        }
-    }
-}
-
 impl CostModel {
     /// The default table ([`default_fit_cost`]), scaled per cell by its training positions
     /// (sensor-model fits linearly, dense RBF designs as `n^3`, OLS as `n^2`), plus the
@@ -431,7 +366,7 @@ impl CostModel {
                     .collect(),
                 Kind::Shots(sp) => {
                     let pattern = cell.shots.as_ref().unwrap_or(&sp.pattern);
-                    crate::shots::default_row_costs(sp, pattern, n)
+                    crate::cost::default_row_costs(sp, pattern, n)
                 }
             };
             fit.push(costs.iter().map(|c| c.round().max(1.0) as u64).collect());
@@ -534,7 +469,7 @@ impl CostModel {
     pub fn measure(plan: &Plan, trials: usize) -> Result<Self> {
         let mut small = plan.clone();
         small.trials = trials.clamp(1, plan.trials);
-        let run = runner::run_any(&small, &RunOptions::default())?;
+        let run = crate::kinds::run_any(&small, &RunOptions::default())?;
         let per = |s: f64| ((s / small.trials as f64 * 1e6).round() as u64).max(1);
         let mut overhead = vec![1; plan.cells.len()];
         let mut fit = vec![vec![1; plan.rows().len()]; plan.cells.len()];
@@ -789,7 +724,7 @@ pub fn run_shard(plan: &Plan, out: &Path, r: &ShardRun<'_>) -> Result<ShardRepor
         std::fs::remove_file(&mpath).map_err(io(&mpath))?;
     }
     let state = out.join("cells");
-    let run = runner::run_any(
+    let run = crate::kinds::run_any(
         plan,
         &RunOptions {
             state_dir: Some(state.clone()),

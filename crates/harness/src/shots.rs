@@ -27,230 +27,27 @@
 //!   worth).
 
 use crate::error::{Error, Result};
-use crate::plan::{Cell, Plan, ShotsPlan, SweepMode};
+use crate::plan::{Cell, Plan, SweepMode};
 use crate::plot::{self, BandFigure, BandPoint, BandSeries};
 use crate::record::Outcome;
 use crate::runner::{RunOutput, Trials};
+pub use crate::shots_plan::{
+    FLOOR, ShotsMethod, ShotsPlan, nonlinear_name, parse_nonlinear, parse_stage, stage_name,
+    stand_specs,
+};
 use crate::stats::{self, Interval, Statistic, sig};
 use crate::table::Table;
 use crate::trial::PhaseTimes;
-use calib::{Calibration, FitData, MethodSpec, Objective, Site, TrrSpec};
-use field::{NonLinear, Options, Stage};
+use calib::{Calibration, FitData, Site};
+use field::{NonLinear, Stage};
 use formats::atomic;
-use model::{Observation, Parameterisation, SensorErrors, Shot, TemperatureOrder};
+use model::{Observation, SensorErrors, Shot};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use simulator::{Shots, ShotsPattern, Simulator};
+use simulator::{Shots, Simulator};
 use std::path::Path;
 use std::time::Instant;
-
-/// One shots calibration of a plan: its label and settings.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ShotsMethod {
-    /// Label in tables (unique within a plan).
-    pub label: String,
-    /// How far the calibration goes.
-    pub stage: Stage,
-    /// Optional non-linear terms (joint stage only).
-    pub nonlinear: NonLinear,
-    /// Temperature terms (joint stage only; the shots need temperatures).
-    pub temperature: TemperatureOrder,
-}
-
-impl ShotsMethod {
-    /// The calibration options.
-    pub fn options(&self) -> Options {
-        Options::default()
-            .stage(self.stage)
-            .nonlinear(self.nonlinear)
-            .temperature(self.temperature)
-    }
-
-    /// The first joint, linear method without temperature terms is the one the others are
-    /// compared with.
-    fn is_plain_joint(&self) -> bool {
-        self.stage == Stage::Joint
-            && self.nonlinear == NonLinear::Off
-            && self.temperature == TemperatureOrder::None
-    }
-}
-
-/// Parse a stage name: `ellipsoid`, `aligned` or `joint`.
-pub fn parse_stage(s: &str) -> std::result::Result<Stage, String> {
-    // the names are calib's (`method = "field"` takes the same ones)
-    s.parse::<calib::FieldStage>()
-        .map(Stage::from)
-        .map_err(|e| e.to_string())
-}
-
-/// The name of a stage.
-pub fn stage_name(s: Stage) -> &'static str {
-    calib::FieldStage::from(s).name()
-}
-
-/// Parse non-linear terms: `off`, `auto` (orders 0..=2 chosen by leave-one-out), `1`
-/// (cubic) or `2` (cubic + quintic).
-pub fn parse_nonlinear(s: &str) -> std::result::Result<NonLinear, String> {
-    match s {
-        "off" | "0" => Ok(NonLinear::Off),
-        "auto" => Ok(NonLinear::Auto { max_order: 2 }),
-        "1" => Ok(NonLinear::Order(1)),
-        "2" => Ok(NonLinear::Order(2)),
-        _ => Err(format!(
-            "unknown non-linear setting `{s}`: expected off, auto, 1 (cubic) or 2 (cubic + quintic)"
-        )),
-    }
-}
-
-/// The name of a non-linear setting (as [`parse_nonlinear`] reads it).
-pub fn nonlinear_name(n: NonLinear) -> String {
-    match n {
-        NonLinear::Off => "off".into(),
-        NonLinear::Order(k) => k.to_string(),
-        NonLinear::Auto { max_order } => format!("auto (orders 0..={max_order})"),
-    }
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct MethodDoc {
-    #[serde(default)]
-    label: Option<String>,
-    #[serde(default = "default_stage")]
-    stage: String,
-    #[serde(default)]
-    nonlinear: Option<String>,
-    /// `none` (default), `linear` or `quadratic`, as the stand methods' key.
-    #[serde(default)]
-    temperature: TemperatureOrder,
-}
-
-fn default_stage() -> String {
-    "joint".into()
-}
-
-impl ShotsMethod {
-    /// A method from the keys of one `[[methods]]` table of a shots experiment; `at`
-    /// names the table in errors.
-    pub fn from_table(table: toml::Table, at: &str) -> std::result::Result<Self, String> {
-        let m: MethodDoc = toml::Value::Table(table)
-            .try_into()
-            .map_err(|e: toml::de::Error| format!("{at}: {}", e.message().trim_end()))?;
-        let stage = parse_stage(&m.stage).map_err(|e| format!("{at}.stage: {e}"))?;
-        let nonlinear = match &m.nonlinear {
-            None => NonLinear::Off,
-            Some(s) => parse_nonlinear(s).map_err(|e| format!("{at}.nonlinear: {e}"))?,
-        };
-        if nonlinear != NonLinear::Off && stage != Stage::Joint {
-            return Err(format!(
-                "{at}: non-linear terms are fitted in the joint refinement only: set stage = \"joint\" or nonlinear = \"off\""
-            ));
-        }
-        let temperature = m.temperature;
-        if temperature.is_some() && stage != Stage::Joint {
-            return Err(format!(
-                "{at}: temperature terms are fitted in the joint refinement only: set stage = \"joint\" or temperature = \"none\""
-            ));
-        }
-        let mut label = m.label.clone().unwrap_or_else(|| match nonlinear {
-            NonLinear::Off => stage_name(stage).to_string(),
-            n => format!("{} + non-linear {}", stage_name(stage), nonlinear_name(n)),
-        });
-        if m.label.is_none() && temperature.is_some() {
-            label = format!("{label}, temperature {temperature}");
-        }
-        Ok(Self {
-            label,
-            stage,
-            nonlinear,
-            temperature,
-        })
-    }
-}
-
-/// The methods of a shots plan, validated against every cell: labels unique, each
-/// cell's layout one a field calibration can work with, temperatures where a method
-/// fits temperature terms.
-pub(crate) fn methods(
-    tables: &[toml::Table],
-    cells: &[Cell],
-) -> std::result::Result<Vec<ShotsMethod>, String> {
-    if tables.is_empty() {
-        return Err(
-            "no [[methods]]: give at least one field calibration (stage = \"joint\")".into(),
-        );
-    }
-    let mut methods: Vec<ShotsMethod> = Vec::new();
-    for (i, t) in tables.iter().enumerate() {
-        let at = format!("methods[{i}]");
-        let m = ShotsMethod::from_table(t.clone(), &at)?;
-        if let Some(j) = methods.iter().position(|o| o.label == m.label) {
-            return Err(format!(
-                "{at}: label `{}` is also the label of methods[{j}]: labels must be unique",
-                m.label
-            ));
-        }
-        methods.push(m);
-    }
-    for c in cells {
-        let Some(shots) = &c.shots else {
-            return Err(format!("{}: no [shots]", c.describe()));
-        };
-        shots
-            .validate()
-            .map_err(|e| format!("{}: {e}", c.describe()))?;
-        check_layout(shots).map_err(|e| format!("{}: {e}", c.describe()))?;
-        if c.scenario.temperature.is_none()
-            && let Some(i) = methods.iter().position(|m| m.temperature.is_some())
-        {
-            return Err(format!(
-                "{}: methods[{i}] fits temperature terms, but the shots have no temperatures: add a [scenario.temperature] table (range_c, reference_c, drift)",
-                c.describe()
-            ));
-        }
-    }
-    Ok(methods)
-}
-
-impl ShotsPlan {
-    /// The row labels of the tables: the methods, then the references.
-    pub fn rows(&self) -> Vec<String> {
-        let mut r: Vec<String> = self.methods.iter().map(|m| m.label.clone()).collect();
-        r.push(FLOOR.into());
-        if self.stand {
-            for (name, _) in stand_specs() {
-                r.push(format!("stand ({name}), named axis"));
-                r.push(format!("stand ({name}), true axis"));
-            }
-        }
-        r
-    }
-}
-
-/// The label of the noise-floor rows.
-pub const FLOOR: &str = "noise floor (true calibration)";
-
-/// A layout a field calibration can work with (the same limits as the field crate's
-/// errors, checked before any trial runs).
-fn check_layout(p: &ShotsPattern) -> std::result::Result<(), String> {
-    if p.groups == 0 {
-        return Err("shots.groups = 0: a field calibration needs at least one same-direction group (its accuracy is measured on them)".into());
-    }
-    if p.per_group < 3 {
-        return Err(format!(
-            "shots.per_group = {}: a same-direction group needs at least 3 shots (2 to leave one out and compare)",
-            p.per_group
-        ));
-    }
-    if p.len() < 9 {
-        return Err(format!(
-            "{} shots: a field calibration needs at least 9 (each ellipsoid has 9 parameters)",
-            p.len()
-        ));
-    }
-    Ok(())
-}
 
 /// What happened to one row (method or reference) in one trial: a row of the runner's
 /// per-cell files (`trials.csv` adds the axis values, the seed and the row's label).
@@ -282,6 +79,18 @@ pub struct ShotsRecord {
     pub iterations: Option<usize>,
     /// Non-linear order used.
     pub order: Option<usize>,
+}
+
+impl crate::runner::Record for ShotsRecord {
+    fn cell(&self) -> usize {
+        self.cell
+    }
+    fn trial(&self) -> usize {
+        self.trial
+    }
+    fn is_row(&self, index: usize, _: &str) -> bool {
+        self.row == index
+    }
 }
 
 /// The LOO-style statistic of one fixed calibration, nothing refitted: each grouped shot's
@@ -432,59 +241,6 @@ fn field_record(base: ShotsRecord, m: &ShotsMethod, shots: &Shots) -> ShotsRecor
         order: Some(loo.order),
         ..base
     }
-}
-
-/// Expected cost of each row of one trial, microseconds of one core, for the shard split
-/// (relative weights are what it needs): a method's leave-one-out is one refit per
-/// grouped shot (a joint refit of 24 shots about 0.3 ms; the ellipsoid and alignment
-/// stages a tenth of it; `auto` non-linear terms try three orders), the floor nothing,
-/// a stand reference its stand fit (`n`: training positions / 100) on its named-axis row.
-pub(crate) fn default_row_costs(sp: &ShotsPlan, pattern: &ShotsPattern, n: f64) -> Vec<f64> {
-    let shots = pattern.len() as f64 / 24.0;
-    let folds = (pattern.groups * pattern.per_group + 1) as f64;
-    let mut v: Vec<f64> = sp
-        .methods
-        .iter()
-        .map(|m| {
-            let refit = match m.stage {
-                Stage::Joint => 300.0,
-                _ => 30.0,
-            };
-            let tries = match m.nonlinear {
-                NonLinear::Auto { .. } => 3.0,
-                _ => 1.0,
-            };
-            refit * shots * folds * tries
-        })
-        .collect();
-    v.push(1.0);
-    if sp.stand {
-        for (_, spec) in stand_specs() {
-            v.push(crate::shard::default_fit_cost(&spec) * 1.4 * n);
-            v.push(1.0);
-        }
-    }
-    v
-}
-
-/// The stand methods of the comparison, with their row names: Method I joint (TRR on
-/// inclination and azimuth errors) and the vector calibration (the efficient estimator of
-/// a stand that records the toolface), full K per sensor (the device's misalignments and
-/// the rotation between the sensors are not symmetric).
-pub fn stand_specs() -> [(&'static str, MethodSpec); 2] {
-    [
-        (
-            "Method I joint",
-            MethodSpec::Trr(TrrSpec::new(Objective::Joint, Parameterisation::Full)),
-        ),
-        (
-            "vector calibration",
-            MethodSpec::Vector(calib::VectorSpec {
-                param: Parameterisation::Full,
-                temperature: model::TemperatureOrder::None,
-            }),
-        ),
-    ]
 }
 
 /// Fit the stand of `seed` and return its `(acc, mag)` calibration.
@@ -1125,7 +881,7 @@ explained under the table, never averaged in.\n\n",
         ));
     }
     write(&out.join("summary.md"), md.as_bytes())?;
-    crate::sweep::write_timings(out, &rows, run)?;
+    crate::timings::write(out, &rows, run)?;
     head.files = vec![
         "summary.md".into(),
         "summary.csv".into(),
@@ -1249,7 +1005,8 @@ fn figures(plan: &Plan, summary: &[RowSummary], out: &Path) -> Result<Vec<String
 #[cfg(test)]
 mod tests {
     use super::*;
-    use simulator::Scenario;
+    use model::TemperatureOrder;
+    use simulator::{Scenario, ShotsPattern};
 
     /// The temperature experiment parses, and a short run of it fits both methods.
     #[test]
@@ -1263,7 +1020,7 @@ mod tests {
         assert_eq!(m[1].temperature, TemperatureOrder::Linear);
         assert!(m[0].is_plain_joint() && !m[1].is_plain_joint());
         plan.trials = 2;
-        let run = crate::runner::run_shots(&plan, &Default::default()).unwrap();
+        let run = crate::kinds::run_shots(&plan, &Default::default()).unwrap();
         for r in &run.records {
             assert_eq!(r.outcome, Outcome::Ok, "{r:?}");
         }

@@ -7,7 +7,7 @@ use crate::error::{Error, Result};
 use crate::plan::{Cell, Plan, SweepMode};
 use crate::plot::{self, BandFigure, BandPoint, BandSeries};
 use crate::record::{Outcome, SummaryRecord, TestSet, TrialRecord};
-use crate::runner::{AnyRun, RunOutput};
+use crate::runner::RunOutput;
 use crate::stats::{self, Statistic, sig};
 use crate::table::Table;
 use formats::atomic;
@@ -62,94 +62,9 @@ pub fn export(plan: &Plan, out: &Path, run: &RunOutput) -> Result<SweepReport> {
         &out.join("summary.md"),
         summary_md(plan, &axes, &summary, &bounds).as_bytes(),
     )?;
-    write_timings(out, &labels, run)?;
+    crate::timings::write(out, &labels, run)?;
     let figures = figures(out, plan, &plan.cells, &labels, &summary, &bounds)?;
     Ok(SweepReport { figures })
-}
-
-/// What `sweep` wrote, for either kind of plan.
-pub enum Exported {
-    /// A stand sweep's report.
-    Stand(SweepReport),
-    /// A shots experiment's headline figures.
-    Shots(crate::shots::Headline),
-}
-
-impl Exported {
-    /// Figures drawn.
-    pub fn figures(&self) -> usize {
-        match self {
-            Self::Stand(r) => r.figures,
-            Self::Shots(h) => h.files.iter().filter(|f| f.ends_with(".svg")).count(),
-        }
-    }
-}
-
-/// Write the files of a run of either kind into `out`: a stand plan's through
-/// [`export`], a shots plan's through [`crate::shots::export`]; both with `timings.csv`.
-pub fn export_any(plan: &Plan, out: &Path, run: &AnyRun) -> Result<Exported> {
-    Ok(match run {
-        AnyRun::Stand(r) => Exported::Stand(export(plan, out, r)?),
-        AnyRun::Shots(r) => Exported::Shots(crate::shots::export(plan, r, out)?),
-    })
-}
-
-/// `timings.csv` of a run in `out` (rows labelled by `rows`, the plan's).
-pub fn write_timings<R>(out: &Path, rows: &[String], run: &RunOutput<R>) -> Result<()> {
-    let mut t = Table::new(&["what", "method", "stage", "seconds"]);
-    runner_timings(&mut t, rows, run);
-    write(
-        &out.join("timings.csv"),
-        t.to_csv().map_err(csv_err("timings.csv"))?.as_bytes(),
-    )
-}
-
-/// The runner's own account, one row per (cell, phase) and per (cell, row): thread
-/// seconds simulating, fitting and evaluating, wall seconds per cell, and trials per second
-/// per core over the loop.
-pub fn runner_timings<R>(t: &mut Table, rows: &[String], run: &RunOutput<R>) {
-    let mut trials = 0;
-    let mut thread_s = 0.0;
-    for c in &run.timings {
-        let cell = format!("cell {}", c.cell);
-        for (what, v) in [
-            ("simulate (thread s)", c.simulate_s),
-            ("fit (thread s)", c.fit_s),
-            ("evaluate (thread s)", c.evaluate_s),
-            ("cell wall s", c.wall_s),
-        ] {
-            t.push(vec![
-                what.into(),
-                String::new(),
-                cell.clone(),
-                format!("{v:.6}"),
-            ]);
-        }
-        for (m, v) in rows.iter().zip(&c.fit_per_method_s) {
-            t.push(vec![
-                "fit (thread s)".into(),
-                m.clone(),
-                cell.clone(),
-                format!("{v:.6}"),
-            ]);
-        }
-        trials += c.trials;
-        thread_s += c.simulate_s + c.fit_s + c.evaluate_s;
-    }
-    t.push(vec![
-        "loop wall s".into(),
-        format!("{} threads", run.threads),
-        format!("{trials} trials"),
-        format!("{:.6}", run.loop_s),
-    ]);
-    if thread_s > 0.0 {
-        t.push(vec![
-            "trials per second per core (thread time)".into(),
-            String::new(),
-            String::new(),
-            format!("{:.1}", trials as f64 / thread_s),
-        ]);
-    }
 }
 
 /// Axis labels and, per cell, the value of each axis (`base` for an axis a one-at-a-time

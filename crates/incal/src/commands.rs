@@ -382,7 +382,7 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
         run.loop_and_threads().1,
         start.elapsed().as_secs_f64()
     )?;
-    if let harness::sweep::Exported::Shots(head) = &exported {
+    if let harness::Exported::Shots(head) = &exported {
         o.write_all(crate::field_cmd::headline(&plan, head).as_bytes())?;
     }
     Ok(())
@@ -394,7 +394,7 @@ pub fn run_sweep(
     plan: &Plan,
     out: &Path,
     resume: bool,
-) -> Result<(harness::AnyRun, harness::sweep::Exported)> {
+) -> Result<(harness::AnyRun, harness::Exported)> {
     let run = harness::run_any(
         plan,
         &RunOptions {
@@ -417,7 +417,7 @@ pub fn run_sweep(
             plan.cells.len()
         );
     }
-    let exported = harness::sweep::export_any(plan, out, &run)?;
+    let exported = harness::export_any(plan, out, &run)?;
     Ok((run, exported))
 }
 
@@ -1020,7 +1020,7 @@ pub fn merge(a: &MergeArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&plan.name));
-    let rep = harness::sweep::export_any(plan, &out, &merged.run)?;
+    let rep = harness::export_any(plan, &out, &merged.run)?;
     writeln!(
         std::io::stdout().lock(),
         "merged {} shards into {}/{{trials.csv, summary.csv, summary.md, timings.csv}} and {} figures: {} cells x {} trials x {} rows, {:.1} s",

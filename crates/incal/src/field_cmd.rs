@@ -738,7 +738,7 @@ pub fn field(a: &FieldArgs) -> Result<()> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&plan.name));
     let (run, exported) = crate::commands::run_sweep(&plan, &out, a.resume)?;
-    let harness::sweep::Exported::Shots(head) = &exported else {
+    let harness::Exported::Shots(head) = &exported else {
         anyhow::bail!("internal: a shots plan exported as a stand sweep");
     };
     let (_, threads) = run.loop_and_threads();

@@ -32,9 +32,9 @@ pub const FORMAT_V1: &str = "incal-params/1";
 #[derive(Debug, Clone, PartialEq)]
 pub enum Document {
     /// Version 2.
-    V2(DocumentV2),
+    V2(Box<DocumentV2>),
     /// Version 1 (read only).
-    V1(v1::DocumentV1),
+    V1(Box<v1::DocumentV1>),
 }
 
 /// Read a parameter file's document (version 2 or 1).
@@ -98,9 +98,9 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Document, ParamsError> {
         }
     };
     if tag == FORMAT {
-        Ok(Document::V2(deserialize_at_path(text, path)?))
+        Ok(Document::V2(Box::new(deserialize_at_path(text, path)?)))
     } else if tag == FORMAT_V1 {
-        Ok(Document::V1(deserialize_at_path(text, path)?))
+        Ok(Document::V1(Box::new(deserialize_at_path(text, path)?)))
     } else {
         Err(ParamsError::Format {
             file: file(),
