@@ -1,0 +1,22 @@
+#![doc = include_str!("../README.md")]
+#![warn(missing_docs)]
+
+pub mod covariance;
+pub mod error;
+pub mod error_model;
+pub mod geometry;
+pub mod mincurve;
+pub mod site;
+pub mod tool_model;
+pub mod trajectory;
+pub mod weighting;
+
+pub use covariance::{Ellipse, PositionCovariances, SourceCovariance};
+pub use error::{Error, Result};
+pub use error_model::{position_covariances, propagate};
+pub use geometry::Geometry;
+pub use mincurve::Point;
+pub use site::{AzimuthReference, DepthUnit, Site};
+pub use tool_model::{Propagation, Source, ToolModel};
+pub use trajectory::{Station, Trajectory};
+pub use weighting::Weighting;
