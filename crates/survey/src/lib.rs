@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
+pub mod calibration;
 pub mod covariance;
 pub mod error;
 pub mod error_model;
@@ -11,6 +12,9 @@ pub mod tool_model;
 pub mod trajectory;
 pub mod weighting;
 
+pub use calibration::{
+    Calibration, EigenTerm, Toolface, calibration_covariance, eigen_terms, iscwsa_summary,
+};
 pub use covariance::{Ellipse, PositionCovariances, SourceCovariance};
 pub use error::{Error, Result};
 pub use error_model::{position_covariances, propagate};
