@@ -24,7 +24,7 @@ use crate::tool_model::{Propagation, Source, ToolModel};
 use crate::trajectory::Trajectory;
 use crate::weighting::Weighting;
 use model::residual::{azimuth_gradient, inclination_gradient};
-use model::{Attitude, Free, Parameterisation, PreparedSensor, ProbeErrors};
+use model::{Attitude, Free, Parameterisation, PreparedSensor, SensorErrors};
 use nalgebra::{DMatrix, Matrix3, SymmetricEigen, Vector3};
 
 /// The smallest inclination at which sensitivities are evaluated (radians).
@@ -55,8 +55,6 @@ pub struct Calibration {
     pub theta: Vec<f64>,
     /// Their covariance, p x p, in the units of `theta`.
     pub covariance: DMatrix<f64>,
-    /// The sensors not in `theta` (their errors are taken as zero).
-    pub fixed: ProbeErrors,
     /// Norm of the corrected gravity (incal's convention: 1).
     pub g_norm: f64,
     /// Norm of the corrected field (incal's convention: the calibration's B, 1 by default).
@@ -145,7 +143,7 @@ impl Calibration {
                 d -= l[(j, k)] * l[(j, k)];
             }
             // singular: the pivot lost all but 1e-12 of the parameter's own variance
-            if !(d > 1e-12 * c[(j, j)]) || d <= 0.0 {
+            if d.is_nan() || d <= 1e-12 * c[(j, j)] || d <= 0.0 {
                 return Err(Error::SingularCovariance {
                     pivot: j,
                     name: self.names()[j].clone(),
@@ -165,14 +163,17 @@ impl Calibration {
         Ok(l)
     }
 
+    /// The prepared sensors; a sensor not in `theta` is ideal (its error is not part of
+    /// the calibration, and the sensitivities never read it).
     fn prepared(&self) -> Result<(PreparedSensor, PreparedSensor)> {
         let ns = self.param.n_sensor();
+        let ideal = |name| PreparedSensor::fixed(self.param, &SensorErrors::ideal(1.0), name);
         let acc = match self.free {
-            Free::Mag => PreparedSensor::fixed(self.param, &self.fixed.acc, "Kg")?,
+            Free::Mag => ideal("Kg")?,
             _ => self.param.prepare(&self.theta[..ns], "Kg")?,
         };
         let mag = match self.free {
-            Free::Acc => PreparedSensor::fixed(self.param, &self.fixed.mag, "Km")?,
+            Free::Acc => ideal("Km")?,
             Free::Mag => self.param.prepare(&self.theta[..ns], "Km")?,
             Free::Both => self.param.prepare(&self.theta[ns..], "Km")?,
         };

@@ -136,14 +136,14 @@ mod tests {
         let az = 40.0;
         let st: Vec<Station> = (0..=30)
             .map(|i| {
-                let md = 30.0 * i as f64 / 1.0 * 1.0;
+                let md = 30.0 * i as f64;
                 Station::from_degrees(md, (md * rate).to_degrees(), az)
             })
             .collect();
         let tr = Trajectory::new(st, DepthUnit::Metre).unwrap();
         for p in tr.positions() {
             let h = r * (1.0 - p.inc.cos());
-            let (sa, ca) = (az as f64).to_radians().sin_cos();
+            let (sa, ca) = f64::to_radians(az).sin_cos();
             let want = Vector3::new(h * ca, h * sa, r * p.inc.sin());
             assert!(
                 (p.pos - want).norm() < 1e-9 * r,
@@ -157,7 +157,7 @@ mod tests {
             let p = tr.interpolate(md).unwrap();
             assert!((p.inc - md * rate).abs() < 1e-12);
             let h = r * (1.0 - p.inc.cos());
-            let (sa, ca) = (az as f64).to_radians().sin_cos();
+            let (sa, ca) = f64::to_radians(az).sin_cos();
             let want = Vector3::new(h * ca, h * sa, r * p.inc.sin());
             assert!((p.pos - want).norm() < 1e-9 * r);
         }

@@ -101,13 +101,22 @@ impl Trajectory {
                 return Err(err(1, format!("unknown column `{h}`")));
             }
         }
+        // line numbers from byte offsets: on CRLF input the csv crate starts a record at
+        // the previous line's '\n' (and its own line count is one short), so the byte at
+        // the offset is counted too
+        let line_of = |byte: u64| {
+            1 + s.as_bytes()[..(byte as usize + 1).min(s.len())]
+                .iter()
+                .filter(|&&b| b == b'\n')
+                .count()
+        };
         let mut stations = Vec::new();
         for rec in rdr.records() {
             let rec = rec.map_err(|e| {
-                let line = e.position().map_or(0, |p| p.line() as usize);
+                let line = e.position().map_or(0, |p| line_of(p.byte()));
                 err(line, e.to_string())
             })?;
-            let line = rec.position().map_or(0, |p| p.line() as usize);
+            let line = rec.position().map_or(0, |p| line_of(p.byte()));
             let num = |c: usize, name: &str| -> Result<f64> {
                 let cell = rec.get(c).unwrap_or("");
                 let v: f64 = cell
@@ -226,6 +235,8 @@ mod tests {
                 .to_string()
         };
         let m = e("md,inc_deg,az_deg\n0,0,0\n10,5,0\n10,6,0\n");
+        assert!(m.starts_with("w.csv, line 4") && m.contains("md"), "{m}");
+        let m = e("md,inc_deg,az_deg\r\n0,0,0\r\n10,5,0\r\n10,6,0\r\n");
         assert!(m.starts_with("w.csv, line 4") && m.contains("md"), "{m}");
         let m = e("md,inc_deg,az_deg\n0,0,0\n10,181,0\n");
         assert!(

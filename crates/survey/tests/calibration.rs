@@ -38,7 +38,6 @@ fn nominal(site: &Site, cov: DMatrix<f64>) -> Calibration {
         free: Free::Both,
         theta,
         covariance: cov,
-        fixed: probe,
         g_norm: 1.0,
         b_norm: 1.0,
     }
@@ -105,7 +104,7 @@ fn z_sensitivities_are_the_iscwsa_weighting_functions() {
 /// The Rev5 sensor magnitudes as a diagonal covariance (cross-axis terms 1e-12 of a
 /// scale variance, to keep it positive definite).
 fn rev5_diagonal(site: &Site) -> Calibration {
-    let mut cal = nominal(&site, DMatrix::zeros(18, 18));
+    let mut cal = nominal(site, DMatrix::zeros(18, 18));
     let (g, b) = (site.g, site.b_nt);
     let v = |cal: &Calibration, n: &str| -> f64 {
         match n {
@@ -202,7 +201,7 @@ fn eigen_terms_sum_to_the_total_and_toolface_per_station_works() {
     cal.covariance[(a, b)] = c;
     cal.covariance[(b, a)] = c;
     let tf: Vec<f64> = (0..t.len())
-        .map(|k| (k as f64 * 0.7).rem_euclid(6.28))
+        .map(|k| (k as f64 * 0.7).rem_euclid(std::f64::consts::TAU))
         .collect();
     for toolface in [Toolface::Averaged, Toolface::PerStation(tf)] {
         let tot = calibration_covariance(&t, &site, &cal, &toolface).unwrap();
@@ -340,17 +339,17 @@ fn monte_carlo_resurvey_matches_the_first_order_covariance() {
             let m = cm.correct(&tm.apply(&(c * field)));
             (inclination(&g), azimuth(&g, &m) + site.declination)
         };
-        for k in 0..n {
+        for (k, station) in stations.iter_mut().enumerate() {
             // the surface tie-on: station 0 takes the error of station 1 (the workbook's
             // doubled first leg); here both are vertical at the same azimuth
             let kk = k.max(1);
             let (inc, az) = measure(&t.stations()[kk], tf[kk]);
-            stations[k].inc = if k == 0 {
+            station.inc = if k == 0 {
                 t.stations()[0].inc + inc - t.stations()[1].inc
             } else {
                 inc
             };
-            stations[k].az = az;
+            station.az = az;
         }
         let got = survey::mincurve::positions_from(&stations, nalgebra::Vector3::zeros());
         let got_bt = bt(&stations);

@@ -20,7 +20,7 @@ fn worst(pairs: impl Iterator<Item = (String, f64, f64)>) -> (f64, String) {
     let mut w = (0.0, String::new());
     for (what, got, want) in pairs {
         let r = (got - want).abs() / tol(want);
-        if !(r <= w.0) {
+        if r.is_nan() || r > w.0 {
             w = (r, format!("{what}: got {got}, want {want}"));
         }
     }
