@@ -223,6 +223,31 @@ impl Sensitivities {
         let c = Attitude { inc, az: azm, tf }.rotation();
         let g = c * Vector3::new(0.0, 0.0, self.g_norm);
         let m = c * self.field;
+        self.at_vectors(&g, &m, s_inc, s_az);
+    }
+
+    /// The probe vectors at toolface zero for inclination `inc` and magnetic azimuth
+    /// `azm`: `Ry(INC) Rz(AZ) (g_norm e_z)` and `Ry(INC) Rz(AZ) field`. Rotating both by
+    /// `Rz(TF)` gives the vectors at toolface TF.
+    pub fn vectors_at_zero_toolface(&self, inc: f64, azm: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let c = Attitude {
+            inc,
+            az: azm,
+            tf: 0.0,
+        }
+        .rotation();
+        (c * Vector3::new(0.0, 0.0, self.g_norm), c * self.field)
+    }
+
+    /// As [`Self::at`], from the ideal probe-frame vectors `g` and `m`.
+    pub fn at_vectors(
+        &self,
+        g: &Vector3<f64>,
+        m: &Vector3<f64>,
+        s_inc: &mut [f64],
+        s_az: &mut [f64],
+    ) {
+        let (g, m) = (*g, *m);
         let wi = inclination_gradient(&g);
         let (wg, wm) = azimuth_gradient(&g, &m);
         s_inc.fill(0.0);
@@ -289,6 +314,9 @@ fn toolface_passes(tf: &Toolface, traj: &Trajectory) -> Result<Vec<Vec<f64>>> {
 
 /// Propagate a factor `F` (p x r, `Sigma = F F^T`): the total NEV covariance at every
 /// station and, when `per_column`, each column's.
+///
+/// Per station: the sensitivities (2 x p), `t = F^T s` (2 x r), the rank-2 update of the
+/// running 3 x r error matrix, and `Q Q^T`: O(p r) per station, flat arrays.
 fn propagate_factor(
     geom: &Geometry,
     sens: &Sensitivities,
@@ -298,6 +326,7 @@ fn propagate_factor(
     f: &DMatrix<f64>,
     per_column: bool,
 ) -> (Vec<Matrix3<f64>>, Vec<Vec<Matrix3<f64>>>) {
+    let lower = (0..f.nrows()).all(|i| (i + 1..f.ncols()).all(|j| f[(i, j)] == 0.0));
     let n = geom.len();
     let p = sens.n_params();
     let r = f.ncols();
@@ -308,44 +337,76 @@ fn propagate_factor(
     } else {
         Vec::new()
     };
+    // F row-major (row j: parameter j's loadings on the r columns), so that `t = F^T s`
+    // is a sum of axpys over j, which vectorises (a dot product's reduction does not)
+    let fr: Vec<f64> = (0..p)
+        .flat_map(|j| f.row(j).iter().copied().collect::<Vec<_>>())
+        .collect();
     let (mut si, mut sa) = (vec![0.0; p], vec![0.0; p]);
     let (mut ti, mut ta) = (vec![0.0; r], vec![0.0; r]);
-    // running sum of the error vectors (3 x r, column-major) and the station's own
-    let mut sum = vec![Vector3::zeros(); r];
-    let mut star = vec![Vector3::zeros(); r];
+    // running sums of the error vectors, by axis (N, E, V), and the station's own
+    let mut sum = [vec![0.0; r], vec![0.0; r], vec![0.0; r]];
+    let mut star = [vec![0.0; r], vec![0.0; r], vec![0.0; r]];
     let st = traj.stations();
-    for tfs in passes {
-        sum.iter_mut().for_each(|v| *v = Vector3::zeros());
-        for k in 1..n {
+    // per station: the vectors at toolface zero and sin I (the same in every pass)
+    let base: Vec<(Vector3<f64>, Vector3<f64>, f64)> = (0..n)
+        .map(|k| {
             let inc = st[k].inc.max(MIN_INC);
-            let azm = site.magnetic_azimuth(st[k].az);
-            sens.at(inc, azm, tfs[k], &mut si, &mut sa);
-            let sin_i = inc.sin();
-            // t = F^T s
-            for c in 0..r {
-                let col = f.column(c);
-                let (mut a, mut b) = (0.0, 0.0);
-                for j in 0..p {
-                    a += col[j] * si[j];
-                    b += col[j] * sa[j];
+            let (g, m) = sens.vectors_at_zero_toolface(inc, site.magnetic_azimuth(st[k].az));
+            (g, m, inc.sin())
+        })
+        .collect();
+    for tfs in passes {
+        sum.iter_mut().for_each(|v| v.fill(0.0));
+        for k in 1..n {
+            let (g0, m0, sin_i) = &base[k];
+            let rz = model::attitude::rz(tfs[k]);
+            sens.at_vectors(&(rz * g0), &(rz * m0), &mut si, &mut sa);
+            ti.fill(0.0);
+            ta.fill(0.0);
+            for (j, ((row, &x), &y)) in fr.chunks_exact(r).zip(&si).zip(&sa).enumerate() {
+                // a lower-triangular factor has row j zero beyond column j; the
+                // inclination never depends on the magnetometer (x = 0 there)
+                let row = if lower { &row[..=j.min(r - 1)] } else { row };
+                if x != 0.0 {
+                    for (a, fv) in ti.iter_mut().zip(row) {
+                        *a += fv * x;
+                    }
                 }
-                ti[c] = a;
-                ta[c] = b * sin_i;
+                if y != 0.0 {
+                    let y = y * sin_i;
+                    for (b, fv) in ta.iter_mut().zip(row) {
+                        *b += fv * y;
+                    }
+                }
             }
             let [_, ai, aa] = &geom.a[k];
             let [_, bi, ba] = &geom.b[k];
-            let mut cov = Matrix3::zeros();
-            for c in 0..r {
-                let s = ai * ti[c] + aa * ta[c];
-                star[c] = sum[c] + s;
-                sum[c] += s + bi * ti[c] + ba * ta[c];
-                let o = star[c] * star[c].transpose();
-                cov += o;
-                if per_column {
-                    cols[c][k] += o * w;
+            for d in 0..3 {
+                let (ad, aad, bd, bad) = (ai[d], aa[d], bi[d], ba[d]);
+                for (((s, q), x), y) in sum[d].iter_mut().zip(star[d].iter_mut()).zip(&ti).zip(&ta)
+                {
+                    *q = *s + ad * x + aad * y;
+                    *s = *q + bd * x + bad * y;
                 }
             }
-            total[k] += cov * w;
+            // the six entries of Q Q^T in one sweep (six independent accumulators)
+            let (mut nn, mut ee, mut vv, mut ne, mut nv, mut ev) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+            for ((x, y), z) in star[0].iter().zip(&star[1]).zip(&star[2]) {
+                nn += x * x;
+                ee += y * y;
+                vv += z * z;
+                ne += x * y;
+                nv += x * z;
+                ev += y * z;
+            }
+            total[k] += Matrix3::new(nn, ne, nv, ne, ee, ev, nv, ev, vv) * w;
+            if per_column {
+                for (c, col) in cols.iter_mut().enumerate() {
+                    let v = Vector3::new(star[0][c], star[1][c], star[2][c]);
+                    col[k] += v * v.transpose() * w;
+                }
+            }
         }
     }
     (total, cols)
