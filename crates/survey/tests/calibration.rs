@@ -405,3 +405,55 @@ fn monte_carlo_resurvey_matches_the_first_order_covariance() {
     );
     assert!(worst[0] < 5.0 && worst[1] < 5.0, "{worst:?}");
 }
+
+#[test]
+fn what_the_iscwsa_summary_loses() {
+    let (t, site) = well();
+    let base = rev5_diagonal(&site);
+    // (1) the diagonal Rev5 set: the summary is the Rev5 sensor set itself
+    // (2) + an Og_z / Om_z correlation of +-0.9 and (3) cross-axis terms
+    let mut cases = vec![("diagonal Rev5", base.clone())];
+    for rho in [0.9, -0.9] {
+        let mut c = base.clone();
+        let (a, b) = (index(&c, "Og_z"), index(&c, "Om_z"));
+        let v = rho * (c.covariance[(a, a)] * c.covariance[(b, b)]).sqrt();
+        c.covariance[(a, b)] = v;
+        c.covariance[(b, a)] = v;
+        cases.push((
+            if rho > 0.0 {
+                "Og_z/Om_z +0.9"
+            } else {
+                "Og_z/Om_z -0.9"
+            },
+            c,
+        ));
+    }
+    let mut c = base.clone();
+    for n in ["Kg_xy", "Kg_xz", "Kg_yz"] {
+        let i = index(&c, n);
+        c.covariance[(i, i)] = (0.0005 * site.g).powi(2);
+    }
+    for n in ["Km_xy", "Km_xz", "Km_yz"] {
+        let i = index(&c, n);
+        c.covariance[(i, i)] = (0.0016 * site.b_nt).powi(2);
+    }
+    cases.push(("cross-axis terms", c));
+    let k = t.len() - 1;
+    for (name, cal) in cases {
+        let exact = calibration_covariance(&t, &site, &cal, &Toolface::Averaged).unwrap();
+        let summary = iscwsa_summary(&cal, &site).unwrap();
+        let approx = survey::position_covariances(&t, &site, &summary);
+        let (e, a) = (exact.hla_sigmas(k), approx.hla_sigmas(k));
+        println!(
+            "{name}: TD 1-sigma H/L/A exact {:.3} / {:.3} / {:.3} m, summary {:.3} / {:.3} / {:.3} m",
+            e[0], e[1], e[2], a[0], a[1], a[2]
+        );
+        if name == "diagonal Rev5" {
+            // the summary of the diagonal Rev5 set is the Rev5 sensor set (XYM from the
+            // 1e-12 cross terms is negligible)
+            for i in 0..3 {
+                assert!((e[i] - a[i]).abs() < 1e-4 * e[i], "{e:?} {a:?}");
+            }
+        }
+    }
+}
