@@ -106,7 +106,7 @@ impl Site {
     pub fn from_toml_str(s: &str, file: &str) -> Result<Self> {
         let raw: SiteFile = toml::from_str(s).map_err(|e| Error::Site {
             file: file.to_string(),
-            message: e.message().to_string(),
+            message: toml_message(&e, s),
         })?;
         let bad = |key: &str, why: &str| Error::Site {
             file: file.to_string(),
@@ -174,6 +174,19 @@ impl Site {
     }
 }
 
+/// A TOML error's message with the line it points at (`line 3 (`b_nt = "x"`): ...`), so a
+/// bad value names its key.
+pub(crate) fn toml_message(e: &toml::de::Error, text: &str) -> String {
+    match e.span() {
+        Some(span) if span.start < text.len() => {
+            let line = 1 + text[..span.start].matches('\n').count();
+            let src = text.lines().nth(line - 1).unwrap_or("").trim();
+            format!("line {line} (`{src}`): {}", e.message())
+        }
+        _ => e.message().to_string(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -201,6 +214,10 @@ declination_deg = -4\nconvergence_deg = 0\ndepth_unit = \"m\"\nazimuth_reference
             .unwrap_err()
             .to_string();
         assert!(e.contains("yd"), "{e}");
+        let e = Site::from_toml_str(&WELL1.replace("b_nt = 50000", "b_nt = \"x\""), "s.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 3") && e.contains("b_nt"), "{e}");
         let e = Site::from_toml_str(&WELL1.replace("dip_deg = 72", "dip_deg = 90"), "s.toml")
             .unwrap_err()
             .to_string();

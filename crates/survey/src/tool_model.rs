@@ -112,7 +112,7 @@ impl ToolModel {
     pub fn from_toml_str(s: &str, file: &str) -> Result<Self> {
         let raw: RawModel = toml::from_str(s).map_err(|e| Error::ToolModel {
             file: file.to_string(),
-            message: e.to_string().trim().to_string(),
+            message: crate::site::toml_message(&e, s),
         })?;
         Self::check(raw, file)
     }
