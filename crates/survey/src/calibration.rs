@@ -247,24 +247,39 @@ impl Sensitivities {
         s_inc: &mut [f64],
         s_az: &mut [f64],
     ) {
-        let (g, m) = (*g, *m);
-        let wi = inclination_gradient(&g);
-        let (wg, wm) = azimuth_gradient(&g, &m);
+        let wi = inclination_gradient(g);
+        let (wg, wm) = azimuth_gradient(g, m);
+        self.from_gradients(&[*g, *m, wi, wg, wm], s_inc, s_az);
+    }
+
+    /// The angle gradients at the probe vectors: `[g, m, dINC/dg, dAZ/dg, dAZ/dm]`. Under
+    /// a toolface rotation `Rz(TF)` all five rotate together (INC and AZ do not change
+    /// when g and m turn about the probe axis), so they are computed once per station and
+    /// rotated for each toolface.
+    pub fn gradients(g: &Vector3<f64>, m: &Vector3<f64>) -> [Vector3<f64>; 5] {
+        let wi = inclination_gradient(g);
+        let (wg, wm) = azimuth_gradient(g, m);
+        [*g, *m, wi, wg, wm]
+    }
+
+    /// As [`Self::at_vectors`], from [`Self::gradients`].
+    pub fn from_gradients(&self, v: &[Vector3<f64>; 5], s_inc: &mut [f64], s_az: &mut [f64]) {
+        let [g, m, wi, wg, wm] = v;
         s_inc.fill(0.0);
         s_az.fill(0.0);
         let ns = self.ns;
         match self.free {
             Free::Acc => {
-                self.acc.gradient(&wi, &g, -1.0, &mut s_inc[..ns]);
-                self.acc.gradient(&wg, &g, -1.0, &mut s_az[..ns]);
+                self.acc.gradient(wi, g, -1.0, &mut s_inc[..ns]);
+                self.acc.gradient(wg, g, -1.0, &mut s_az[..ns]);
             }
             Free::Mag => {
-                self.mag.gradient(&wm, &m, -1.0, &mut s_az[..ns]);
+                self.mag.gradient(wm, m, -1.0, &mut s_az[..ns]);
             }
             Free::Both => {
-                self.acc.gradient(&wi, &g, -1.0, &mut s_inc[..ns]);
-                self.acc.gradient(&wg, &g, -1.0, &mut s_az[..ns]);
-                self.mag.gradient(&wm, &m, -1.0, &mut s_az[ns..]);
+                self.acc.gradient(wi, g, -1.0, &mut s_inc[..ns]);
+                self.acc.gradient(wg, g, -1.0, &mut s_az[..ns]);
+                self.mag.gradient(wm, m, -1.0, &mut s_az[ns..]);
             }
         }
     }
@@ -349,19 +364,26 @@ fn propagate_factor(
     let mut star = [vec![0.0; r], vec![0.0; r], vec![0.0; r]];
     let st = traj.stations();
     // per station: the vectors at toolface zero and sin I (the same in every pass)
-    let base: Vec<(Vector3<f64>, Vector3<f64>, f64)> = (0..n)
+    // per station: the vectors and angle gradients at toolface zero, and sin I (the same
+    // in every pass; a toolface rotates all five vectors)
+    let base: Vec<([Vector3<f64>; 5], f64)> = (0..n)
         .map(|k| {
             let inc = st[k].inc.max(MIN_INC);
             let (g, m) = sens.vectors_at_zero_toolface(inc, site.magnetic_azimuth(st[k].az));
-            (g, m, inc.sin())
+            (Sensitivities::gradients(&g, &m), inc.sin())
         })
         .collect();
     for tfs in passes {
         sum.iter_mut().for_each(|v| v.fill(0.0));
+        let mut rz_of = (f64::NAN, Matrix3::identity());
         for k in 1..n {
-            let (g0, m0, sin_i) = &base[k];
-            let rz = model::attitude::rz(tfs[k]);
-            sens.at_vectors(&(rz * g0), &(rz * m0), &mut si, &mut sa);
+            let (v0, sin_i) = &base[k];
+            if tfs[k] != rz_of.0 {
+                rz_of = (tfs[k], model::attitude::rz(tfs[k]));
+            }
+            let rz = &rz_of.1;
+            let v = [rz * v0[0], rz * v0[1], rz * v0[2], rz * v0[3], rz * v0[4]];
+            sens.from_gradients(&v, &mut si, &mut sa);
             ti.fill(0.0);
             ta.fill(0.0);
             for (j, ((row, &x), &y)) in fr.chunks_exact(r).zip(&si).zip(&sa).enumerate() {

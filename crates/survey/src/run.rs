@@ -129,8 +129,9 @@ pub fn is_sensor_weighting(w: Weighting) -> bool {
 /// than the sensor terms, plus one systematic term per eigenvector of the calibration's
 /// covariance (`CAL-E1`, ...), with the toolface of every station if the trajectory has a
 /// `toolface_deg` for every station after the first, else averaged over a common
-/// toolface. Also writes `calibration_summary.toml` (the ISCWSA summary of the
-/// calibration's magnitudes).
+/// toolface. Also writes `calibration_terms.json` (export (a): each term's code, sigma and
+/// unit direction by parameter name) and `calibration_summary.toml` (export (b): the
+/// ISCWSA summary of the calibration's magnitudes).
 pub fn run(opts: &SurveyOptions) -> Result<Summary> {
     if !(opts.sigma.is_finite() && opts.sigma > 0.0) {
         return Err(Error::Calibration(format!(
@@ -167,7 +168,7 @@ pub fn run(opts: &SurveyOptions) -> Result<Summary> {
             );
             Toolface::Averaged
         };
-        let (_, terms) = eigen_terms(&traj, &site, cal, &tf)?;
+        let (eig, terms) = eigen_terms(&traj, &site, cal, &tf)?;
         merge(&mut cov, terms);
         let summary = iscwsa_summary(cal, &site)?;
         std::fs::create_dir_all(&opts.out).map_err(|source| Error::Io {
@@ -176,6 +177,25 @@ pub fn run(opts: &SurveyOptions) -> Result<Summary> {
         })?;
         let p = opts.out.join("calibration_summary.toml");
         write_atomic(&p, summary.to_toml_string().as_bytes())?;
+        // export (a): the eigenvector terms, with the parameter names
+        let names = cal.names();
+        let rows: Vec<serde_json::Value> = eig
+            .iter()
+            .map(|t| {
+                let dir: serde_json::Map<String, serde_json::Value> = names
+                    .iter()
+                    .zip(&t.direction)
+                    .map(|(n, v)| (n.clone(), serde_json::Value::from(*v)))
+                    .collect();
+                serde_json::json!({"code": t.code, "sigma": t.sigma, "propagation": "systematic", "direction": dir})
+            })
+            .collect();
+        let p = opts.out.join("calibration_terms.json");
+        let json = serde_json::to_string_pretty(&rows).map_err(|e| Error::Io {
+            path: p.clone(),
+            source: e.into(),
+        })?;
+        write_atomic(&p, json.as_bytes())?;
     }
     write_tables(&cov, &opts.out)?;
     let k = cov.len() - 1;

@@ -125,6 +125,12 @@ fn a_calibration_file_replaces_the_sensor_terms() {
     );
     let src = std::fs::read_to_string(o.out.join("sources.csv")).unwrap();
     assert!(src.contains(",CAL-E1,") && !src.contains(",ABZ,"));
+    let terms: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(o.out.join("calibration_terms.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(terms.as_array().unwrap().len(), 18);
+    assert!(terms[0]["direction"]["Om_z"].is_number());
     let summary = ToolModel::from_path(&o.out.join("calibration_summary.toml")).unwrap();
     assert!((summary.source("MBZ").unwrap().magnitude - 70.0).abs() < 1e-9);
     // bad: a names list from another layout
