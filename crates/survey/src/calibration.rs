@@ -62,6 +62,37 @@ pub struct Calibration {
 }
 
 impl Calibration {
+    /// A calibration from a row-major covariance (`p * p` entries), checked: lengths,
+    /// finiteness, symmetry, positive norms (positive definiteness is checked where the
+    /// covariance is factored, with an error naming the parameter).
+    pub fn from_row_major(
+        param: Parameterisation,
+        free: Free,
+        theta: Vec<f64>,
+        covariance: &[f64],
+        g_norm: f64,
+        b_norm: f64,
+    ) -> Result<Self> {
+        let p = theta.len();
+        if covariance.len() != p * p {
+            return Err(Error::Calibration(format!(
+                "the covariance has {} entries, theta has {p} (needs {})",
+                covariance.len(),
+                p * p
+            )));
+        }
+        let cal = Self {
+            param,
+            free,
+            theta,
+            covariance: DMatrix::from_row_slice(p, p, covariance),
+            g_norm,
+            b_norm,
+        };
+        cal.check()?;
+        Ok(cal)
+    }
+
     /// Number of parameters.
     pub fn n_params(&self) -> usize {
         match self.free {

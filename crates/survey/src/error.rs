@@ -76,6 +76,9 @@ pub enum Error {
         /// Last MD.
         last: f64,
     },
+    /// An invalid option value (e.g. `--sigma`).
+    #[error("{0}")]
+    Invalid(String),
     /// A confidence level outside (0, 1).
     #[error("confidence {0} is not in (0, 1)")]
     Confidence(f64),

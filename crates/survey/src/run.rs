@@ -134,7 +134,7 @@ pub fn is_sensor_weighting(w: Weighting) -> bool {
 /// ISCWSA summary of the calibration's magnitudes).
 pub fn run(opts: &SurveyOptions) -> Result<Summary> {
     if !(opts.sigma.is_finite() && opts.sigma > 0.0) {
-        return Err(Error::Calibration(format!(
+        return Err(Error::Invalid(format!(
             "--sigma {} must be a positive number",
             opts.sigma
         )));

@@ -240,6 +240,17 @@ fn bad_calibrations_are_named_errors() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("singular") && e.contains("Og_y"), "{e}");
+    let cal = rev5_diagonal(&site);
+    let e =
+        Calibration::from_row_major(cal.param, cal.free, cal.theta.clone(), &[1.0; 17], 1.0, 1.0)
+            .unwrap_err()
+            .to_string();
+    assert!(e.contains("17 entries"), "{e}");
+    let row_major: Vec<f64> = cal.covariance.transpose().iter().copied().collect();
+    let again =
+        Calibration::from_row_major(cal.param, cal.free, cal.theta.clone(), &row_major, 1.0, 1.0)
+            .unwrap();
+    assert_eq!(again, cal);
     let mut cal = rev5_diagonal(&site);
     cal.theta.pop();
     assert!(calibration_covariance(&t, &site, &cal, &Toolface::Averaged).is_err());
