@@ -468,3 +468,94 @@ fn what_the_iscwsa_summary_loses() {
         }
     }
 }
+
+/// The sensitivities against central differences of the measured angles (the true sensor
+/// perturbed, the reading corrected with the calibration), every parameterisation and set
+/// of free sensors, at a non-ideal nominal calibration.
+#[test]
+fn sensitivities_match_central_differences() {
+    use model::{Attitude, azimuth, inclination, wrap_pi};
+    let site = Site::iscwsa_well1();
+    let acc = SensorErrors::new(
+        Matrix3::new(9.81, 0.03, -0.01, 0.03, 9.79, 0.02, -0.01, 0.02, 9.80),
+        nalgebra::Vector3::new(0.01, -0.005, 0.002),
+    );
+    let mag = SensorErrors::new(
+        Matrix3::new(
+            0.65, 0.002, 0.001, 0.002, 0.648, -0.002, 0.001, -0.002, 0.655,
+        ),
+        nalgebra::Vector3::new(0.15, 0.08, 0.03),
+    );
+    let field = nalgebra::Vector3::new(site.dip.cos(), 0.0, site.dip.sin());
+    for param in Parameterisation::ALL {
+        for free in [Free::Acc, Free::Mag, Free::Both] {
+            let mut theta = Vec::new();
+            if free != Free::Mag {
+                theta.extend(param.pack(&acc).unwrap());
+            }
+            if free != Free::Acc {
+                theta.extend(param.pack(&mag).unwrap());
+            }
+            let p = theta.len();
+            let cal = Calibration {
+                param,
+                free,
+                theta: theta.clone(),
+                covariance: DMatrix::identity(p, p),
+                g_norm: 1.0,
+                b_norm: 1.0,
+            };
+            let sens = Sensitivities::new(&cal, &site).unwrap();
+            let ns = param.n_sensor();
+            let sensors = |th: &[f64]| -> (SensorErrors, SensorErrors) {
+                match free {
+                    Free::Acc => (param.unpack(&th[..ns]), mag),
+                    Free::Mag => (acc, param.unpack(&th[..ns])),
+                    Free::Both => (param.unpack(&th[..ns]), param.unpack(&th[ns..])),
+                }
+            };
+            let (a0, m0) = sensors(&theta);
+            let (ca, cm) = (a0.corrector("Kg").unwrap(), m0.corrector("Km").unwrap());
+            for &(inc, az, tf) in &[
+                (20.0, 30.0, 10.0),
+                (75.0, 200.0, 250.0),
+                (120.0, 300.0, 90.0),
+            ] {
+                let att = Attitude::from_degrees(inc, az, tf);
+                let c = att.rotation();
+                let angles = |th: &[f64]| -> (f64, f64) {
+                    let (ta, tm) = sensors(th);
+                    let g = ca.correct(&ta.apply(&(c * nalgebra::Vector3::new(0.0, 0.0, 1.0))));
+                    let m = cm.correct(&tm.apply(&(c * field)));
+                    (inclination(&g), azimuth(&g, &m))
+                };
+                let (mut si, mut sa) = (vec![0.0; p], vec![0.0; p]);
+                sens.at(att.inc, att.az, att.tf, &mut si, &mut sa);
+                for j in 0..p {
+                    let h = 1e-6 * theta[j].abs().max(1e-2);
+                    let (mut up, mut dn) = (theta.clone(), theta.clone());
+                    up[j] += h;
+                    dn[j] -= h;
+                    let ((iu, au), (id, ad)) = (angles(&up), angles(&dn));
+                    let (fi, fa) = ((iu - id) / (2.0 * h), wrap_pi(au - ad) / (2.0 * h));
+                    let scale = fi
+                        .abs()
+                        .max(fa.abs())
+                        .max(si[j].abs())
+                        .max(sa[j].abs())
+                        .max(1e-3);
+                    assert!(
+                        (fi - si[j]).abs() < 1e-5 * scale,
+                        "{param} {free:?} {j} inc {fi} {}",
+                        si[j]
+                    );
+                    assert!(
+                        (fa - sa[j]).abs() < 1e-5 * scale,
+                        "{param} {free:?} {j} az {fa} {}",
+                        sa[j]
+                    );
+                }
+            }
+        }
+    }
+}
