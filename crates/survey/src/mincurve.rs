@@ -73,9 +73,15 @@ pub fn positions_from(stations: &[Station], origin: Vector3<f64>) -> Vec<Point> 
 }
 
 impl Trajectory {
-    /// Minimum-curvature positions of every station (the first at the origin).
+    /// Minimum-curvature positions of every station. The first station is at north =
+    /// east = 0 and at its TVD from the file, or, without one, at TVD = its MD (a vertical
+    /// hole above the tie-on), so TVD is measured from the depth reference as MD is.
     pub fn positions(&self) -> Vec<Point> {
-        positions_from(self.stations(), Vector3::zeros())
+        let first = &self.stations()[0];
+        positions_from(
+            self.stations(),
+            Vector3::new(0.0, 0.0, first.tvd.unwrap_or(first.md)),
+        )
     }
 
     /// The point at any MD between the first and last station: on the circular arc of
@@ -172,11 +178,13 @@ mod tests {
         ];
         let tr = Trajectory::new(st, DepthUnit::Foot).unwrap();
         let t = tangent(35f64.to_radians(), 200f64.to_radians());
+        // no TVD given: the tie-on at TVD = MD (vertical above it)
+        let o = Vector3::new(0.0, 0.0, 100.0);
         for p in tr.positions() {
-            assert!((p.pos - t * (p.md - 100.0)).norm() < 1e-12);
+            assert!((p.pos - o - t * (p.md - 100.0)).norm() < 1e-12);
         }
         let p = tr.interpolate(640.0).unwrap();
-        assert!((p.pos - t * 540.0).norm() < 1e-12);
+        assert!((p.pos - o - t * 540.0).norm() < 1e-12);
         assert!(tr.interpolate(99.0).is_err() && tr.interpolate(f64::NAN).is_err());
     }
 }
