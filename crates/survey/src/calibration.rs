@@ -13,7 +13,7 @@
 //! [`crate::geometry`] and the covariance `C_k = E_k Sigma E_k^T`, exact to first order.
 //!
 //! Near vertical the azimuth sensitivity grows as `1 / sin I` while `dr/dAz` shrinks as
-//! `sin I`; the product is evaluated at `max(I, 1e-6 rad)`, within 1e-6 relative of its
+//! `sin I`; the product is evaluated at `max(I, 1e-12 rad)`, within about 1e-12 relative of its
 //! limit.
 
 use crate::covariance::{PositionCovariances, SourceCovariance};
@@ -28,7 +28,7 @@ use model::{Attitude, Free, Parameterisation, PreparedSensor, SensorErrors};
 use nalgebra::{DMatrix, Matrix3, SymmetricEigen, Vector3};
 
 /// The smallest inclination at which sensitivities are evaluated (radians).
-pub const MIN_INC: f64 = 1e-6;
+pub const MIN_INC: f64 = 1e-12;
 
 /// The toolface at each station.
 #[derive(Debug, Clone, PartialEq)]

@@ -183,7 +183,11 @@ fn rev5_magnitudes_as_a_diagonal_covariance_reproduce_the_sensor_sources() {
             let want = six(&sum(&[code], k));
             let got = six(&got.total[k]);
             for i in 0..6 {
-                worst_z = worst_z.max((got[i] - want[i]).abs() / tol(want[i]));
+                let r = (got[i] - want[i]).abs() / tol(want[i]);
+                if r > 1e-2 && std::env::var("Z_DEBUG").is_ok() {
+                    println!("{code} k {k} i {i} got {} want {}", got[i], want[i]);
+                }
+                worst_z = worst_z.max(r);
             }
         }
     }
