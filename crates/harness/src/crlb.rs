@@ -170,6 +170,62 @@ pub fn cell_bounds(plan: &Plan, cell: &Cell, trials: usize) -> Result<CellBounds
     }))
 }
 
+/// The Cramer-Rao bound's position error at the TD of `well`, per cell: for the data sets
+/// `Both` and `BothToolfaceFree` (the vector and the angle-and-invariant calibrations'),
+/// the RMS over the cell's first `trials` stands of the expected high side, lateral and
+/// along-hole error (the square root of the mean propagated variance), metres.
+pub fn td_bounds(
+    plan: &Plan,
+    cell: &Cell,
+    trials: usize,
+    well: &crate::well::Well,
+) -> Result<[(DataSet, Option<[f64; 3]>); 2]> {
+    let sc = &cell.scenario;
+    let sim = Simulator::new(sc).map_err(|cause| Error::Simulator {
+        context: format!("{}: {}", plan.source, cell.describe()),
+        cause,
+    })?;
+    let field = EarthField::from_degrees(sc.b, sc.dip_deg);
+    let att =
+        |s: &simulator::Stand| -> Vec<Attitude> { s.positions.iter().map(|p| p.truth).collect() };
+    let sets = [DataSet::Both, DataSet::BothToolfaceFree];
+    let per_trial: Vec<[Option<[f64; 3]>; 2]> = (0..trials)
+        .into_par_iter()
+        .map(|t| {
+            let tr = sim.trial(plan.trial_seed(t));
+            let stand = |s| Stand::new(att(s), sc.noise.sigma_g, sc.noise.sigma_m, field);
+            let both = stand(&tr.train_tilt).concat(&stand(&tr.train_azimuth));
+            sets.map(|d| {
+                let f = bound::fisher(
+                    &both,
+                    &tr.truth,
+                    Parameterisation::Symmetric,
+                    d.toolface(),
+                    false,
+                )
+                .ok()?;
+                well.td_variance(
+                    &tr.truth,
+                    Parameterisation::Symmetric,
+                    &f.covariance(),
+                    sc.b,
+                )
+            })
+        })
+        .collect();
+    Ok([0, 1].map(|k| {
+        let v: Option<Vec<[f64; 3]>> = per_trial.iter().map(|t| t[k]).collect();
+        let v = v.filter(|v| !v.is_empty());
+        (
+            sets[k],
+            v.map(|v| {
+                let n = v.len() as f64;
+                [0, 1, 2].map(|a| (v.iter().map(|x| x[a]).sum::<f64>() / n).max(0.0).sqrt())
+            }),
+        )
+    }))
+}
+
 impl SetBound {
     /// The bound for one of the summary test sets.
     pub fn of(&self, set: crate::record::TestSet) -> Option<f64> {

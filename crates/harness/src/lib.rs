@@ -20,6 +20,7 @@ pub mod sweep;
 pub mod table;
 pub mod timings;
 pub mod trial;
+pub mod well;
 
 pub use error::{Error, Result};
 pub use kinds::{AnyRun, Exported, export_any, run_any, run_shots};

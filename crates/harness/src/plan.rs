@@ -4,6 +4,7 @@
 
 use crate::error::{Error, Result};
 pub use crate::shots_plan::ShotsPlan;
+use crate::well::WellSpec;
 use calib::{MethodSpec, Site};
 use serde::{Deserialize, Serialize};
 use simulator::{Scenario, ShotsPattern};
@@ -320,6 +321,8 @@ struct Document {
     methods: Vec<toml::Table>,
     #[serde(default)]
     sweep: Option<Sweep>,
+    #[serde(default)]
+    well: Option<WellSpec>,
 }
 
 /// The kind of trial an experiment runs, as the `kind` key names it.
@@ -368,6 +371,9 @@ pub struct Plan {
     /// What a trial simulates and scores: a stand (the `methods` above) or a device's
     /// shots (its own methods and references).
     pub kind: Kind,
+    /// The well along which each calibration's position error at TD is measured
+    /// (`[well]`, stand experiments; crate::well).
+    pub well: Option<WellSpec>,
     /// The cells (derived from the scenario and the sweep).
     #[serde(skip)]
     pub cells: Vec<Cell>,
@@ -428,6 +434,7 @@ impl PlanBuilder {
                 stand: None,
                 methods: Vec::new(),
                 sweep: None,
+                well: None,
             },
             source: "command line".into(),
         }
@@ -530,6 +537,14 @@ impl PlanBuilder {
                 )
             }
         };
+        if let Some(w) = &d.well {
+            if !matches!(kind, Kind::Stand) {
+                return Err(invalid(
+                    "[well] belongs to a stand experiment: a shots experiment scores directions, not a well".into(),
+                ));
+            }
+            crate::well::Well::load(w, &self.source)?;
+        }
         Ok(Plan {
             name: d.name.clone(),
             description: d.description.clone(),
@@ -539,6 +554,7 @@ impl PlanBuilder {
             methods,
             sweep: d.sweep.clone(),
             kind,
+            well: d.well.clone(),
             cells,
             source: self.source,
         })
@@ -605,9 +621,10 @@ impl Plan {
         );
         // a stand plan's key is unchanged from before there were two kinds, so its resume
         // states stay valid
-        let json = match &self.kind {
-            Kind::Stand => serde_json::to_string(&key),
-            Kind::Shots(s) => serde_json::to_string(&(key, s)),
+        let json = match (&self.kind, &self.well) {
+            (Kind::Stand, None) => serde_json::to_string(&key),
+            (Kind::Stand, Some(w)) => serde_json::to_string(&(key, w)),
+            (Kind::Shots(s), _) => serde_json::to_string(&(key, s)),
         }
         .unwrap_or_default();
         crate::stats::fnv1a(json.as_bytes())

@@ -188,6 +188,14 @@ pub struct TrialRecord {
     pub az_unwrapped_clean_rms: Option<f64>,
     /// p95 of |A - A0| without wrapping, clean test set, degrees.
     pub az_unwrapped_clean_p95: Option<f64>,
+    /// Position error at TD of the plan's well, high side, metres (crate::well).
+    pub td_hs_m: Option<f64>,
+    /// Position error at TD, lateral, metres.
+    pub td_lat_m: Option<f64>,
+    /// Position error at TD, along hole, metres.
+    pub td_ah_m: Option<f64>,
+    /// Position error at TD, 3-D distance, metres.
+    pub td_3d_m: Option<f64>,
 }
 
 impl TrialRecord {
@@ -424,6 +432,14 @@ pub struct SummaryRecord {
     pub az_clean_q975: Option<f64>,
     /// max mean of the per-trial mean |error| (az, clean test set), degrees.
     pub az_clean_max_mean: Option<f64>,
+    /// RMS position error at TD of the plan's well over the converged trials, high side, m.
+    pub td_hs_rms_m: Option<f64>,
+    /// The same, lateral, m.
+    pub td_lat_rms_m: Option<f64>,
+    /// The same, along hole, m.
+    pub td_ah_rms_m: Option<f64>,
+    /// Mean 3-D position error at TD, m.
+    pub td_3d_mean_m: Option<f64>,
 }
 
 impl SummaryRecord {

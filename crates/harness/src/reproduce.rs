@@ -187,6 +187,11 @@ pub fn export(plan: &Plan, out: &Path, run: &RunOutput) -> Result<ReproduceRepor
     )?;
     let mut md = markdown(plan, single, one, &mc);
     md.push_str(&bound_section(single, &mc, &bounds));
+    let position = crate::well::export(plan, &run.records, out)?;
+    if let Some(section) = &position {
+        md.push('\n');
+        md.push_str(section);
+    }
     write(&out.join("table.md"), md.as_bytes())?;
     let csv = long_table(single, one, &mc)
         .to_csv()
@@ -224,13 +229,22 @@ pub fn export(plan: &Plan, out: &Path, run: &RunOutput) -> Result<ReproduceRepor
     Ok(ReproduceReport {
         one_trial_md: md_one_trial(single, one).to_markdown(),
         method_i_pg,
-        files: vec![
-            "table.md".into(),
-            "table.csv".into(),
-            "fits.json".into(),
-            "timings.csv".into(),
-            format!("{n_fig} figures"),
-        ],
+        files: [
+            "table.md",
+            "table.csv",
+            if position.is_some() {
+                "position.csv"
+            } else {
+                ""
+            },
+            "fits.json",
+            "timings.csv",
+        ]
+        .into_iter()
+        .filter(|f| !f.is_empty())
+        .map(String::from)
+        .chain([format!("{n_fig} figures")])
+        .collect(),
     })
 }
 

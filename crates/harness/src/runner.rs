@@ -127,6 +127,7 @@ pub struct StandTrials<'a> {
     plan: &'a Plan,
     sims: Vec<Simulator>,
     built: Vec<CellMethods>,
+    well: Option<crate::well::Well>,
 }
 
 impl<'a> StandTrials<'a> {
@@ -145,6 +146,11 @@ impl<'a> StandTrials<'a> {
                     })
                 })
                 .collect::<Result<Vec<_>>>()?,
+            well: plan
+                .well
+                .as_ref()
+                .map(|w| crate::well::Well::load(w, &plan.source))
+                .transpose()?,
         })
     }
 }
@@ -166,10 +172,21 @@ impl Trials for StandTrials<'_> {
         buf.simulate(&self.sims[c], seed);
         times.simulate = t0.elapsed().as_secs_f64();
         let fits = buf.fit_all(&self.built[c], times, per_row);
-        fits.iter()
+        let t1 = Instant::now();
+        let b = self.plan.cells[c].scenario.b;
+        let records = fits
+            .iter()
             .zip(&self.plan.methods)
-            .map(|(f, m)| trial::record(c, t, seed, &m.label, f))
-            .collect()
+            .map(|(f, m)| {
+                let td = match (&self.well, f, buf.trial()) {
+                    (Some(w), Ok(fit), Some(tr)) => w.td_error(&tr.truth, &fit.fit.calibration, b),
+                    _ => None,
+                };
+                trial::record(c, t, seed, &m.label, f, td)
+            })
+            .collect();
+        times.evaluate += t1.elapsed().as_secs_f64();
+        records
     }
 }
 

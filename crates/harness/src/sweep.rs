@@ -58,10 +58,12 @@ pub fn export(plan: &Plan, out: &Path, run: &RunOutput) -> Result<SweepReport> {
         &out.join("summary.csv"),
         &summary_csv(&axes, &labels, &summary)?,
     )?;
-    write(
-        &out.join("summary.md"),
-        summary_md(plan, &axes, &summary, &bounds).as_bytes(),
-    )?;
+    let mut md = summary_md(plan, &axes, &summary, &bounds);
+    if let Some(section) = crate::well::export(plan, &run.records, out)? {
+        md.push('\n');
+        md.push_str(&section);
+    }
+    write(&out.join("summary.md"), md.as_bytes())?;
     crate::timings::write(out, &labels, run)?;
     let figures = figures(out, plan, &plan.cells, &labels, &summary, &bounds)?;
     Ok(SweepReport { figures })
@@ -140,6 +142,7 @@ struct SummaryRow {
     failed: usize,
     terminations: String,
     sets: [Option<SetSummary>; 4],
+    td: Option<crate::well::TdSummary>,
 }
 
 /// Per (cell, method) summaries. The bootstrap dominates the serial tail of a sweep, so the
@@ -208,6 +211,7 @@ fn summarise(plan: &Plan, records: &[TrialRecord]) -> Vec<SummaryRow> {
                 failed: count(Outcome::Failed),
                 terminations,
                 sets,
+                td: crate::well::TdSummary::of(mine.iter().copied()),
             }
         })
         .collect()
@@ -225,6 +229,10 @@ fn summary_csv(axes: &AxisColumns, methods: &[String], summary: &[SummaryRow]) -
                 not_converged: r.not_converged,
                 failed: r.failed,
                 terminations: r.terminations.clone(),
+                td_hs_rms_m: r.td.map(|t| t.hs_rms),
+                td_lat_rms_m: r.td.map(|t| t.lat_rms),
+                td_ah_rms_m: r.td.map(|t| t.ah_rms),
+                td_3d_mean_m: r.td.map(|t| t.d3_mean),
                 ..SummaryRecord::default()
             };
             for (k, s) in r.sets.iter().enumerate() {

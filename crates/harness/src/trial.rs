@@ -153,13 +153,15 @@ impl Buffers {
     }
 }
 
-/// The record of one method's outcome in one trial.
+/// The record of one method's outcome in one trial; `td` its position error at the TD of
+/// the plan's well (`[high side, lateral, along hole, 3-D]`, metres; crate::well).
 pub fn record(
     cell: usize,
     trial: usize,
     seed: u64,
     label: &str,
     r: &Result<Fitted, String>,
+    td: Option<[f64; 4]>,
 ) -> TrialRecord {
     let mut rec = TrialRecord {
         cell,
@@ -198,6 +200,10 @@ pub fn record(
                     }
                 };
                 rec.set_stats(set, s);
+            }
+            if let Some([hs, lat, ah, d3]) = td {
+                (rec.td_hs_m, rec.td_lat_m, rec.td_ah_m, rec.td_3d_m) =
+                    (Some(hs), Some(lat), Some(ah), Some(d3));
             }
         }
     }

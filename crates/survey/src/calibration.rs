@@ -500,6 +500,41 @@ pub fn calibration_covariance_on(
     })
 }
 
+/// [`calibration_covariance_on`] with the covariance given by a factor `F` (p x r,
+/// `Sigma = F F^T`): for a positive semi-definite covariance with no Cholesky factor, such
+/// as a Cramer-Rao bound's generalised inverse whose gauge directions have zero variance.
+/// `cal.covariance` is not read.
+pub fn calibration_covariance_factored(
+    geom: &Geometry,
+    traj: &Trajectory,
+    site: &Site,
+    cal: &Calibration,
+    factor: &DMatrix<f64>,
+    toolface: &Toolface,
+) -> Result<PositionCovariances> {
+    if factor.nrows() != cal.n_params() || factor.iter().any(|x| !x.is_finite()) {
+        return Err(Error::Calibration(format!(
+            "the covariance factor is {}x{} (finite entries expected), the calibration has {} parameters",
+            factor.nrows(),
+            factor.ncols(),
+            cal.n_params()
+        )));
+    }
+    let sens = Sensitivities::new(cal, site)?;
+    let passes = toolface_passes(toolface, traj)?;
+    let (total, _) = propagate_factor(geom, &sens, site, traj, &passes, factor, false);
+    Ok(PositionCovariances {
+        points: geom.points.clone(),
+        hla_rotation: geom.hla.clone(),
+        sources: vec![SourceCovariance {
+            code: "CAL".into(),
+            propagation: Propagation::Systematic,
+            nev: total.clone(),
+        }],
+        total,
+    })
+}
+
 /// One systematic term per eigenvector of the calibration covariance.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EigenTerm {
