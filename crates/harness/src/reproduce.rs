@@ -188,9 +188,9 @@ pub fn export(plan: &Plan, out: &Path, run: &RunOutput) -> Result<ReproduceRepor
     let mut md = markdown(plan, single, one, &mc);
     md.push_str(&bound_section(single, &mc, &bounds));
     let position = crate::well::export(plan, &run.records, out)?;
-    if let Some(section) = &position {
+    if let Some(p) = &position {
         md.push('\n');
-        md.push_str(section);
+        md.push_str(&p.markdown);
     }
     write(&out.join("table.md"), md.as_bytes())?;
     let csv = long_table(single, one, &mc)

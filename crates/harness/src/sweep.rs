@@ -59,13 +59,17 @@ pub fn export(plan: &Plan, out: &Path, run: &RunOutput) -> Result<SweepReport> {
         &summary_csv(&axes, &labels, &summary)?,
     )?;
     let mut md = summary_md(plan, &axes, &summary, &bounds);
-    if let Some(section) = crate::well::export(plan, &run.records, out)? {
+    let position = crate::well::export(plan, &run.records, out)?;
+    if let Some(p) = &position {
         md.push('\n');
-        md.push_str(&section);
+        md.push_str(&p.markdown);
     }
     write(&out.join("summary.md"), md.as_bytes())?;
     crate::timings::write(out, &labels, run)?;
-    let figures = figures(out, plan, &plan.cells, &labels, &summary, &bounds)?;
+    let mut figures = figures(out, plan, &plan.cells, &labels, &summary, &bounds)?;
+    if let Some(p) = &position {
+        figures += position_figures(out, plan, &labels, &p.rows)?;
+    }
     Ok(SweepReport { figures })
 }
 
@@ -361,6 +365,107 @@ mean error of the method's own data set (1 = efficient).\n\n",
         md.push('\n');
     }
     md
+}
+
+/// One figure per numeric sweep axis (one-at-a-time slices, or the whole grid axis): the
+/// RMS lateral position error at the TD of the plan's well against the axis, per method,
+/// with the Cramer-Rao bound dashed. Lateral: on a well drilled at an azimuth, the
+/// largest axis of every calibration's error.
+fn position_figures(
+    out: &Path,
+    exp: &Plan,
+    methods: &[String],
+    rows: &[crate::well::PositionRow],
+) -> Result<usize> {
+    let Some(sweep) = &exp.sweep else {
+        return Ok(0);
+    };
+    let well = exp.well.as_ref().map_or("well".to_string(), |w| {
+        w.name.clone().unwrap_or_else(|| {
+            w.trajectory
+                .file_stem()
+                .map_or("well".into(), |s| s.to_string_lossy().into_owned())
+        })
+    });
+    let mut n = 0;
+    for (a, axis) in sweep.axes.iter().enumerate() {
+        let cells: Vec<&Cell> = exp
+            .cells
+            .iter()
+            .filter(|c| c.values.iter().any(|v| v.axis == a))
+            .collect();
+        if sweep.mode == SweepMode::Grid && sweep.axes.len() > 1 {
+            // a grid's slices would need one figure per combination of the other axes
+            continue;
+        }
+        let x_of = |c: &Cell| c.values.iter().find(|v| v.axis == a).map(|v| v.plot);
+        let bound_labels = [
+            crlb::DataSet::Both.label(),
+            crlb::DataSet::BothToolfaceFree.label(),
+        ];
+        let mut series = Vec::new();
+        for (m, label) in methods
+            .iter()
+            .chain(
+                bound_labels
+                    .iter()
+                    .map(|s| s.to_string())
+                    .collect::<Vec<_>>()
+                    .iter(),
+            )
+            .enumerate()
+        {
+            let mut points: Vec<BandPoint> = cells
+                .iter()
+                .filter_map(|c| {
+                    let r = rows.iter().find(|r| r.cell == c.index && &r.row == label)?;
+                    let y = r.lat_rms_m?;
+                    Some(BandPoint {
+                        x: x_of(c)?,
+                        y,
+                        lo: y,
+                        hi: y,
+                    })
+                })
+                .collect();
+            if points.is_empty() {
+                continue;
+            }
+            points.sort_by(|p, q| p.x.total_cmp(&q.x));
+            let bound = m >= methods.len();
+            series.push(BandSeries {
+                label: label.clone(),
+                points,
+                dashed: bound,
+                style: if bound {
+                    [plot::BOUND_STYLE, plot::BOUND2_STYLE][m - methods.len()]
+                } else {
+                    m
+                },
+            });
+        }
+        if series.is_empty() {
+            continue;
+        }
+        let pts = || series.iter().flat_map(|s| s.points.iter());
+        let (ylo, yhi) = pts().fold((f64::INFINITY, 0f64), |m, p| (m.0.min(p.y), m.1.max(p.y)));
+        let (xlo, xhi) = pts().fold((f64::INFINITY, 0f64), |m, p| (m.0.min(p.x), m.1.max(p.x)));
+        let file = out.join(format!("{}_td_lateral.svg", slug(&axis.label())));
+        plot::bands(
+            &file,
+            &BandFigure {
+                title: format!("position error at TD of {well}, lateral (RMS over trials)"),
+                x_label: axis.label(),
+                y_label: "RMS lateral error at TD (m)".into(),
+                x_log: axis.log.unwrap_or(xlo > 0.0 && xhi / xlo >= 100.0),
+                y_log: ylo > 0.0 && yhi / ylo >= 30.0,
+                categories: None,
+                series,
+            },
+        )?;
+        n += 1;
+    }
+    Ok(n)
 }
 
 fn slug(s: &str) -> String {

@@ -348,7 +348,8 @@ pub fn position_markdown(
         "3-D mean (m)",
         "3-D p95 (m)",
     ]);
-    for r in rows {
+    // a method without an azimuth (tilt only) has no position: in the CSV, not here
+    for r in rows.iter().filter(|r| r.trials != Some(0)) {
         t.push(vec![
             cell_label(r.cell),
             r.row.clone(),
@@ -385,14 +386,21 @@ Each trial's calibration resurveys the well ({n} stations to MD {td} {}; the too
     md
 }
 
+/// What [`export`] wrote: the rows of `position.csv` and its Markdown section.
+pub struct Exported {
+    /// The rows, per cell the methods then the bounds.
+    pub rows: Vec<PositionRow>,
+    /// The section for `summary.md` / `table.md`.
+    pub markdown: String,
+}
+
 /// A stand run's position table: per cell, each method's [`TdSummary`] and the bound's
-/// rows; written to `out/position.csv` and returned as its Markdown section (`None` when
-/// the plan has no well).
+/// rows; written to `out/position.csv` (`None` when the plan has no well).
 pub fn export(
     plan: &crate::Plan,
     records: &[crate::TrialRecord],
     out: &Path,
-) -> Result<Option<String>> {
+) -> Result<Option<Exported>> {
     let Some(spec) = &plan.well else {
         return Ok(None);
     };
@@ -425,7 +433,8 @@ pub fn export(
     })?;
     formats::atomic::write(&path, &bytes).map_err(|e| Error::io(&path, e))?;
     let label = |c: usize| plan.cells[c].describe();
-    Ok(Some(position_markdown(&well, &rows, &label)))
+    let markdown = position_markdown(&well, &rows, &label);
+    Ok(Some(Exported { rows, markdown }))
 }
 
 /// An angle wrapped to (-pi, pi].

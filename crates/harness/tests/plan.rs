@@ -186,3 +186,29 @@ fn many_records_are_written_as_one_writer_would() {
         many
     );
 }
+
+/// A plan with a `[well]` records each sensor-model method's position error at TD (and a
+/// tilt-only method none: it has no azimuth); a missing trajectory is an error naming the
+/// file, before any trial runs.
+#[test]
+fn a_well_gives_every_trial_a_position_error_at_td() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments");
+    let source = dir.join("well_test.toml").display().to_string();
+    let text = "name = \"w\"\ntrials = 3\n[well]\ntrajectory = \"wells/well1.csv\"\nsite = \"wells/well1_site.toml\"\n[scenario]\ntrain_positions = 30\ntest_positions = 8\n[[methods]]\nmethod = \"trr\"\nobjective = \"tilt\"\n[[methods]]\nmethod = \"vector\"\n";
+    let plan = Plan::from_toml(text, &source).unwrap();
+    let run = harness::run(&plan, &RunOptions::default()).unwrap();
+    for r in &run.records {
+        let td = [r.td_hs_m, r.td_lat_m, r.td_ah_m, r.td_3d_m];
+        if r.method.contains("tilt") {
+            assert!(td.iter().all(Option::is_none), "{r:?}");
+        } else {
+            let [h, l, a, d] = td.map(|x| x.unwrap());
+            // the 3-D distance is the norm of the three axes (an orthonormal frame)
+            assert!(((h * h + l * l + a * a).sqrt() - d).abs() <= 1e-9 * d.max(1.0));
+            assert!(d > 0.0 && d < 100.0, "{r:?}");
+        }
+    }
+    let bad = text.replace("wells/well1.csv", "wells/nowhere.csv");
+    let e = Plan::from_toml(&bad, &source).unwrap_err().to_string();
+    assert!(e.contains("nowhere.csv"), "{e}");
+}
