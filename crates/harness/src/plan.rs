@@ -480,6 +480,7 @@ impl PlanBuilder {
                 d.trials
             )));
         }
+        check_name(&d.name).map_err(&invalid)?;
         let kind = d.kind();
         if kind == KindName::Stand {
             for (key, given) in [("[shots]", d.shots.is_some()), ("stand", d.stand.is_some())] {
@@ -558,6 +559,26 @@ impl PlanBuilder {
             cells,
             source: self.source,
         })
+    }
+}
+
+/// An experiment's `name` names its results folder (`results/NAME`): one path component
+/// of letters, digits, `_`, `-` and `.`, not `.` or `..`.
+pub fn check_name(name: &str) -> std::result::Result<(), String> {
+    let ok = !name.is_empty()
+        && name != "."
+        && name != ".."
+        && name.len() <= 100
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'));
+    if ok {
+        Ok(())
+    } else {
+        Err(format!(
+            "name = {:?}: expected one folder name of letters, digits, `_`, `-` and `.` (it names the results folder results/NAME), at most 100 characters",
+            name.chars().take(60).collect::<String>()
+        ))
     }
 }
 

@@ -361,13 +361,6 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&plan.name));
-    // commands keep their outputs apart: a folder `reproduce` wrote is not a sweep's
-    if out.join("table.md").exists() && !out.join("cells").join("plan.json").exists() {
-        bail!(
-            "{}: holds the output of `incal reproduce` (table.md); a sweep would mix its files with it: choose another --out",
-            out.display()
-        );
-    }
     let (run, exported) = run_sweep(&plan, &out, a.resume)?;
     let mut o = std::io::stdout().lock();
     writeln!(
@@ -395,6 +388,7 @@ pub fn run_sweep(
     out: &Path,
     resume: bool,
 ) -> Result<(harness::AnyRun, harness::Exported)> {
+    check_output_folder(out, &plan.name)?;
     let run = harness::run_any(
         plan,
         &RunOptions {
@@ -999,6 +993,36 @@ pub fn sweep_sharded(a: &SweepArgs) -> Result<()> {
     Ok(())
 }
 
+/// Commands keep their outputs apart: a folder that holds `incal reproduce`'s output
+/// (`table.md`) or another experiment's run (its `cells/plan.json` names the experiment)
+/// is refused, so a sweep, a merge or a field run never mixes its files with them.
+pub fn check_output_folder(out: &Path, experiment: &str) -> Result<()> {
+    let state = out.join("cells").join("plan.json");
+    if out.join("table.md").exists() && !state.exists() {
+        bail!(
+            "{}: holds the output of `incal reproduce` (table.md); this run's files would mix with it: choose another --out",
+            out.display()
+        );
+    }
+    if let Ok(text) = std::fs::read_to_string(&state) {
+        #[derive(serde::Deserialize)]
+        struct State {
+            experiment: String,
+        }
+        if let Ok(s) = serde_json::from_str::<State>(&text)
+            && s.experiment != experiment
+        {
+            bail!(
+                "{}: holds the results of experiment `{}` ({}), not `{experiment}`: choose another --out",
+                out.display(),
+                formats::error::excerpt(&s.experiment, 60),
+                state.display()
+            );
+        }
+    }
+    Ok(())
+}
+
 /// Arguments of `incal merge`.
 #[derive(Args, Debug, Clone)]
 pub struct MergeArgs {
@@ -1020,6 +1044,7 @@ pub fn merge(a: &MergeArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&plan.name));
+    check_output_folder(&out, &plan.name)?;
     let rep = harness::export_any(plan, &out, &merged.run)?;
     writeln!(
         std::io::stdout().lock(),
