@@ -695,6 +695,18 @@ fn physics(site: &Site, magnitude_weight: f64, dip_weight: f64) -> Option<model:
 }
 
 impl MethodSpec {
+    /// The temperature terms it fits (`none` for RBF compensation, which has none).
+    pub fn temperature(&self) -> TemperatureOrder {
+        match self {
+            Self::Trr(s) => s.temperature,
+            Self::Sqp(s) => s.temperature,
+            Self::Rbf(_) => TemperatureOrder::None,
+            Self::Vector(s) => s.temperature,
+            Self::Invariant(s) => s.temperature,
+            Self::Field(s) => s.temperature,
+        }
+    }
+
     /// Its kind.
     pub fn kind(&self) -> MethodKind {
         match self {

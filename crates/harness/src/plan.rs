@@ -601,6 +601,30 @@ fn stand_methods(
     }
     for cell in cells {
         for (i, m) in methods.iter().enumerate() {
+            let order = m.spec.temperature();
+            let needed_t = match order {
+                model::TemperatureOrder::None => 0,
+                model::TemperatureOrder::Linear => 2,
+                model::TemperatureOrder::Quadratic => 3,
+            };
+            let distinct = cell.scenario.temperature.as_ref().map_or(0, |t| {
+                if t.range_c[0] == t.range_c[1] {
+                    1
+                } else {
+                    t.steps.unwrap_or(usize::MAX)
+                }
+            });
+            if distinct < needed_t {
+                return Err(format!(
+                    "{}: methods[{i}] ({}) fits {order} temperature terms, which need at least {needed_t} distinct temperatures, but the scenario gives {}: set scenario.temperature (range_c, steps) or temperature = \"none\"",
+                    cell.describe(),
+                    m.label,
+                    match distinct {
+                        0 => "none (no [scenario.temperature])".to_string(),
+                        n => n.to_string(),
+                    }
+                ));
+            }
             let needed = m.spec.min_positions();
             if cell.scenario.train_positions < needed {
                 return Err(format!(
@@ -793,6 +817,16 @@ fn cells(
         }
         if axis.values.is_empty() {
             return Err(format!("sweep.axes[{a}] ({}) has no values", axis.label()));
+        }
+        if let Some(p) = &axis.plot_values
+            && p.len() != axis.values.len()
+        {
+            return Err(format!(
+                "sweep.axes[{a}] ({}): plot_values has {} entries, values has {}: give one plotted number per value",
+                axis.label(),
+                p.len(),
+                axis.values.len()
+            ));
         }
         if base_shots.is_none()
             && let Some(k) = keys.iter().find(|k| k.starts_with("shots."))

@@ -212,3 +212,45 @@ fn a_well_gives_every_trial_a_position_error_at_td() {
     let e = Plan::from_toml(&bad, &source).unwrap_err().to_string();
     assert!(e.contains("nowhere.csv"), "{e}");
 }
+
+/// Plans that used to run and report numbers that cannot be true are refused when read,
+/// each naming its key: a vertical field (no azimuth exists), plot values that do not
+/// match the values, a temperature fit of a stand at one temperature.
+#[test]
+fn plans_whose_results_cannot_be_true_are_refused_naming_the_key() {
+    let base = "name = \"t\"\ntrials = 2\n[scenario]\ntrain_positions = 20\ntest_positions = 8\n";
+    let method = "[[methods]]\nmethod = \"trr\"\nobjective = \"tilt\"\n";
+    let e = Plan::from_toml(
+        &format!(
+            "{}{method}",
+            base.replace("[scenario]\n", "[scenario]\ndip_deg = 90.0\n")
+        ),
+        "t.toml",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("scenario.dip_deg") && e.contains("no horizontal component"),
+        "{e}"
+    );
+    let sweep = "[sweep]\n[[sweep.axes]]\nkey = \"noise.sigma_g\"\nvalues = [0.001, 0.01, 0.1]\nplot_values = [1.0, 2.0]\n";
+    let e = Plan::from_toml(&format!("{base}{method}{sweep}"), "t.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("plot_values has 2 entries, values has 3"), "{e}");
+    let temp = "[[methods]]\nmethod = \"trr\"\nobjective = \"tilt\"\ntemperature = \"linear\"\n";
+    let one = "[scenario.temperature]\nrange_c = [25.0, 25.0]\nreference_c = 25.0\n";
+    let e = Plan::from_toml(&format!("{base}{one}{temp}"), "t.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("at least 2 distinct temperatures") && e.contains("gives 1"),
+        "{e}"
+    );
+    let e = Plan::from_toml(&format!("{base}{temp}"), "t.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no [scenario.temperature]"), "{e}");
+    let two = "[scenario.temperature]\nrange_c = [25.0, 150.0]\nreference_c = 25.0\nsteps = 2\n";
+    Plan::from_toml(&format!("{base}{two}{temp}"), "t.toml").unwrap();
+}

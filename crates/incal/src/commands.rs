@@ -389,6 +389,12 @@ pub fn run_sweep(
     resume: bool,
 ) -> Result<(harness::AnyRun, harness::Exported)> {
     check_output_folder(out, &plan.name)?;
+    if plan.shots().is_none() && plan.methods.is_empty() {
+        bail!(
+            "{}: no [[methods]]: a sweep compares calibration methods; give at least one (method = \"trr\", ...)",
+            plan.source
+        );
+    }
     let run = harness::run_any(
         plan,
         &RunOptions {

@@ -70,3 +70,14 @@ fn no_run_writes_into_another_experiments_results() {
     );
     assert!(!d.join("results/tiny/summary.md").exists());
 }
+
+#[test]
+fn a_stand_sweep_without_methods_is_an_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let text = TINY.replace("[[methods]]\nmethod = \"trr\"\nobjective = \"tilt\"\n", "");
+    std::fs::write(d.join("e.toml"), text).unwrap();
+    let e = stderr(&incal(d, &["sweep", "e.toml", "--out", "o"]).failure());
+    assert!(e.contains("no [[methods]]"), "{e}");
+    assert!(!d.join("o/summary.md").exists());
+}

@@ -119,6 +119,17 @@ pub enum Error {
         /// Scheme name.
         scheme: &'static str,
     },
+    /// A dip of +-90 deg: the field is vertical, so it has no horizontal part and no
+    /// azimuth exists.
+    #[error(
+        "{key} = {value}: a vertical field (|dip| = 90 deg) has no horizontal component, so there is no azimuth to calibrate or measure; expected |dip| < 90"
+    )]
+    VerticalField {
+        /// Setting.
+        key: String,
+        /// Offending dip, degrees.
+        value: f64,
+    },
     /// A shots pattern without a single shot.
     #[error(
         "shots must contain at least one shot: free + groups * per_group = 0 (the default is 8 free shots and 2 groups of 8)"

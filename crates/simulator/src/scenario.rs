@@ -679,6 +679,12 @@ impl Scenario {
                 value: self.dip_deg,
             });
         }
+        if self.dip_deg.abs() == 90.0 {
+            return Err(Error::VerticalField {
+                key: "scenario.dip_deg".into(),
+                value: self.dip_deg,
+            });
+        }
         positive("scenario.b", self.b)?;
         count("scenario.train_positions", self.train_positions)?;
         count("scenario.test_positions", self.test_positions)?;
