@@ -8,6 +8,7 @@ pub mod kinds;
 pub mod paper;
 pub mod plan;
 pub mod plot;
+pub mod position;
 pub mod progress;
 pub mod record;
 pub mod reproduce;

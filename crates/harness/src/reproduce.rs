@@ -187,7 +187,7 @@ pub fn export(plan: &Plan, out: &Path, run: &RunOutput) -> Result<ReproduceRepor
     )?;
     let mut md = markdown(plan, single, one, &mc);
     md.push_str(&bound_section(single, &mc, &bounds));
-    let position = crate::well::export(plan, &run.records, out)?;
+    let position = crate::position::export(plan, &run.records, out)?;
     if let Some(p) = &position {
         md.push('\n');
         md.push_str(&p.markdown);

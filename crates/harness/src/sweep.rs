@@ -59,7 +59,7 @@ pub fn export(plan: &Plan, out: &Path, run: &RunOutput) -> Result<SweepReport> {
         &summary_csv(&axes, &labels, &summary)?,
     )?;
     let mut md = summary_md(plan, &axes, &summary, &bounds);
-    let position = crate::well::export(plan, &run.records, out)?;
+    let position = crate::position::export(plan, &run.records, out)?;
     if let Some(p) = &position {
         md.push('\n');
         md.push_str(&p.markdown);
@@ -146,7 +146,7 @@ struct SummaryRow {
     failed: usize,
     terminations: String,
     sets: [Option<SetSummary>; 4],
-    td: Option<crate::well::TdSummary>,
+    td: Option<crate::position::TdSummary>,
 }
 
 /// Per (cell, method) summaries. The bootstrap dominates the serial tail of a sweep, so the
@@ -215,7 +215,7 @@ fn summarise(plan: &Plan, records: &[TrialRecord]) -> Vec<SummaryRow> {
                 failed: count(Outcome::Failed),
                 terminations,
                 sets,
-                td: crate::well::TdSummary::of(mine.iter().copied()),
+                td: crate::position::TdSummary::of(mine.iter().copied()),
             }
         })
         .collect()
@@ -375,7 +375,7 @@ fn position_figures(
     out: &Path,
     exp: &Plan,
     methods: &[String],
-    rows: &[crate::well::PositionRow],
+    rows: &[crate::position::PositionRow],
 ) -> Result<usize> {
     let Some(sweep) = &exp.sweep else {
         return Ok(0);

@@ -3,6 +3,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod argmin_solver;
+mod core;
 mod error;
 mod fd;
 mod linearization;

@@ -2,12 +2,12 @@
 //! and Jacobian as evaluated and as scaled by a robust loss, and how the Jacobian is
 //! obtained (analytic or by finite differences).
 
+use crate::core::check_jacobian;
 use crate::error::Result;
 use crate::fd::{self, FdWork};
 use crate::loss;
 use crate::options::{FiniteDiff, Loss, Options};
 use crate::problem::Problem;
-use crate::solver::check_jacobian;
 
 #[derive(Debug, Clone)]
 pub(crate) struct Linearization {

@@ -13,13 +13,13 @@
 //! (the basic solution of the rank-deficient system), so an exactly flat direction of the
 //! cost (a gauge) is never walked along.
 
+use crate::core::{optimality_status, step_status, validate_inputs};
 use crate::error::Result;
 use crate::linearization::Linearization;
 use crate::loss;
 use crate::options::{Loss, Options, XScale};
 use crate::problem::Problem;
 use crate::report::{Report, Status};
-use crate::solver::{optimality_status, step_status, validate_inputs};
 use crate::subproblem::norm;
 use numeric::dot;
 
