@@ -16,6 +16,7 @@ pub mod shard;
 pub mod shots;
 pub mod shots_plan;
 pub mod stats;
+pub mod survey_figures;
 pub mod sweep;
 pub mod table;
 pub mod timings;

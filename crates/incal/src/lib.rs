@@ -3,3 +3,4 @@
 
 pub mod commands;
 pub mod field_cmd;
+pub mod survey_cmd;

@@ -57,6 +57,9 @@ enum Command {
     AnglesField(incal::field_cmd::AnglesFieldArgs),
     /// Run a field-calibration Monte-Carlo experiment (and its sweep): tables and figures.
     Field(incal::field_cmd::FieldArgs),
+    /// Where is my well? The position uncertainty (ellipse of uncertainty) along a well, by
+    /// the ISCWSA MWD Rev5 tool model or a calibration's covariance: tables and figures.
+    Survey(incal::survey_cmd::SurveyArgs),
 }
 
 fn main() {
@@ -75,6 +78,7 @@ fn main() {
         Command::Loo(a) => incal::field_cmd::loo(&a),
         Command::AnglesField(a) => incal::field_cmd::angles_field(&a),
         Command::Field(a) => incal::field_cmd::field(&a),
+        Command::Survey(a) => incal::survey_cmd::survey(&a),
     };
     if let Err(e) = result {
         std::process::exit(commands::report_error(&e));

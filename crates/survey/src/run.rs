@@ -93,9 +93,10 @@ impl fmt::Display for Summary {
         if let Some(t) = &self.calibration_toolface {
             writeln!(f, "calibration toolface: {t}")?;
         }
-        write!(f, "largest contributors at TD:")?;
-        for c in &self.contributors {
-            write!(f, " {} {:.1}%,", c.source, 100.0 * c.share)?;
+        write!(f, "largest contributors at TD (share of the trace):")?;
+        for (i, c) in self.contributors.iter().enumerate() {
+            let sep = if i == 0 { " " } else { ", " };
+            write!(f, "{sep}{} {:.1}%", c.source, 100.0 * c.share)?;
         }
         Ok(())
     }

@@ -77,19 +77,22 @@ impl Trajectory {
             line,
             message,
         };
+        // lines starting with `#` are comments (a provenance line above the header)
         let mut rdr = csv::ReaderBuilder::new()
             .trim(csv::Trim::All)
             .flexible(false)
+            .comment(Some(b'#'))
             .from_reader(s.as_bytes());
+        let header_line = 1 + s.lines().take_while(|l| l.starts_with('#')).count();
         let headers = rdr
             .headers()
-            .map_err(|e| err(1, format!("cannot read the header: {e}")))?
+            .map_err(|e| err(header_line, format!("cannot read the header: {e}")))?
             .clone();
         let col = |name: &str| headers.iter().position(|h| h == name);
         let need = |name: &str| {
             col(name).ok_or_else(|| {
                 err(
-                    1,
+                    header_line,
                     format!("missing column `{name}` (need md, inc_deg, az_deg; optional tvd, toolface_deg)"),
                 )
             })
@@ -98,7 +101,7 @@ impl Trajectory {
         let (c_tvd, c_tf) = (col("tvd"), col("toolface_deg"));
         for h in headers.iter() {
             if !["md", "inc_deg", "az_deg", "tvd", "toolface_deg"].contains(&h) {
-                return Err(err(1, format!("unknown column `{h}`")));
+                return Err(err(header_line, format!("unknown column `{h}`")));
             }
         }
         // line numbers from byte offsets: on CRLF input the csv crate starts a record at

@@ -1,0 +1,213 @@
+//! `incal survey`: the position uncertainty of a well (the ellipse of uncertainty), by
+//! the ISCWSA MWD Rev5 tool model or a calibration's own covariance, over `survey::run`,
+//! with its figures (`harness::survey_figures`).
+
+use anyhow::{Context, Result, anyhow, bail};
+use clap::Args;
+use harness::survey_figures::{self, SourceSet, SurveyFigures};
+use std::collections::HashSet;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use survey::run::is_sensor_weighting;
+use survey::{CalibrationFile, Site, SurveyOptions, ToolModel, Toolface, Trajectory};
+
+/// The confidence of the ellipses of the plan and section views.
+pub const CONFIDENCE: f64 = 0.95;
+/// How many ellipses along the well in the plan and section views.
+pub const ELLIPSES: usize = 5;
+
+/// What `incal survey` writes into `--out` (the calibration files only with `--params`).
+pub const OUTPUTS: [&str; 5] = [
+    "stations.csv",
+    "sources.csv",
+    "summary.json",
+    "calibration_terms.json",
+    "calibration_summary.toml",
+];
+
+/// Files that mark a folder as another command's output (`sweep`, `field`, `reproduce`).
+const FOREIGN: [&str; 6] = [
+    "summary.md",
+    "summary.csv",
+    "trials.csv",
+    "table.md",
+    "fits.json",
+    "cells",
+];
+
+/// Arguments of `incal survey`.
+#[derive(Args, Debug)]
+pub struct SurveyArgs {
+    /// Trajectory CSV: `md,inc_deg,az_deg` (+ optional `tvd`, `toolface_deg`), MD in the
+    /// site's depth unit, INC from vertical, AZ clockwise from the site's azimuth reference.
+    #[arg(long)]
+    pub trajectory: PathBuf,
+    /// Site TOML: latitude_deg, g_m_s2, b_nt, dip_deg, declination_deg, convergence_deg,
+    /// depth_unit (m or ft), azimuth_reference (true, grid or magnetic); all required.
+    #[arg(long)]
+    pub site: PathBuf,
+    /// Tool model (TOML, or JSON with .json): the error sources; default the shipped
+    /// ISCWSA MWD Rev5 (35 sources).
+    #[arg(long)]
+    pub tool_model: Option<PathBuf>,
+    /// Calibration covariance (`incal-calibration-covariance/1` JSON): its terms replace the
+    /// tool model's sensor terms (ABXY ... MSZ); the figures show both.
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// Standard deviations of the printed semi-axes and horizontal ellipse, of
+    /// summary.json and of the semi-axes figure (the plan and section ellipses are 95%).
+    #[arg(long, default_value_t = 1.0)]
+    pub sigma: f64,
+    /// Output folder: stations.csv, sources.csv, summary.json, the SVG figures.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Refuse an `--out` that is an input, a file, or a folder of another command's outputs,
+/// and any output file that is an input.
+fn check_out(out: &Path, inputs: &[&Path]) -> Result<()> {
+    if out.exists() && !out.is_dir() {
+        formats::atomic::check_distinct(out, inputs)?;
+        bail!(
+            "--out {}: is a file, expected a folder (stations.csv, sources.csv, summary.json and the figures go into it)",
+            out.display()
+        );
+    }
+    if let Some(f) = FOREIGN.iter().find(|f| out.join(f).exists()) {
+        bail!(
+            "--out {}: holds another command's outputs ({f}); survey would mix its files with them: choose another --out",
+            out.display()
+        );
+    }
+    for name in OUTPUTS.iter().chain(&survey_figures::FILES) {
+        formats::atomic::check_distinct(&out.join(name), inputs)
+            .with_context(|| format!("--out {}", out.display()))?;
+    }
+    Ok(())
+}
+
+/// `incal survey`.
+pub fn survey(a: &SurveyArgs) -> Result<()> {
+    let mut inputs: Vec<&Path> = vec![&a.trajectory, &a.site];
+    inputs.extend(a.tool_model.as_deref());
+    inputs.extend(a.params.as_deref());
+    check_out(&a.out, &inputs)?;
+    let opts = SurveyOptions {
+        trajectory: a.trajectory.clone(),
+        site: a.site.clone(),
+        tool_model: a.tool_model.clone(),
+        params: a.params.clone(),
+        sigma: a.sigma,
+        out: a.out.clone(),
+    };
+    // a singular covariance names its parameter, not its file
+    let name_params = |e: survey::Error| match (&e, &a.params) {
+        (survey::Error::SingularCovariance { .. }, Some(p)) => anyhow!("{}: {e}", p.display()),
+        _ => anyhow::Error::new(e),
+    };
+    let summary = survey::run(&opts).map_err(name_params)?;
+
+    // the figures: the same inputs, the sets of sources apart
+    let site = Site::from_path(&a.site)?;
+    let traj = Trajectory::from_path(&a.trajectory, site.depth_unit)?;
+    let model = match &a.tool_model {
+        Some(p) => ToolModel::from_path(p)?,
+        None => ToolModel::mwd_rev5(),
+    };
+    let sensor: HashSet<String> = model
+        .sources
+        .iter()
+        .filter(|s| is_sensor_weighting(s.weighting))
+        .map(|s| s.code.clone())
+        .collect();
+    let base = survey::propagate(&survey::Geometry::new(&traj, &site), &model);
+    let cal = match &a.params {
+        Some(p) => {
+            let cal = CalibrationFile::from_path(p)?;
+            let all_tf = traj.stations().iter().skip(1).all(|s| s.toolface.is_some());
+            let tf = if all_tf {
+                Toolface::FromTrajectory
+            } else {
+                Toolface::Averaged
+            };
+            Some(
+                survey::eigen_terms(&traj, &site, &cal, &tf)
+                    .map_err(name_params)?
+                    .1,
+            )
+        }
+        None => None,
+    };
+    // the total with the calibration: the tool model's other terms plus the calibration's,
+    // as `survey::run` computes it
+    let with = cal.as_ref().map(|cal| {
+        let mut w = base.clone();
+        w.sources.retain(|s| !sensor.contains(&s.code));
+        w.sources.extend(cal.sources.iter().cloned());
+        w
+    });
+    let name = model.name.clone();
+    let mut sets = vec![
+        SourceSet {
+            label: format!("total, {name}"),
+            colour: 0,
+            dashed: false,
+            cov: &base,
+            keep: Box::new(|_| true),
+            ellipses: true,
+        },
+        SourceSet {
+            label: format!("sensor terms of {name}"),
+            colour: 1,
+            dashed: true,
+            cov: &base,
+            keep: Box::new(|c| sensor.contains(c)),
+            ellipses: false,
+        },
+    ];
+    if let (Some(cal), Some(with)) = (&cal, &with) {
+        sets.push(SourceSet {
+            label: "calibration terms (--params)".into(),
+            colour: 2,
+            dashed: true,
+            cov: cal,
+            keep: Box::new(|_| true),
+            ellipses: false,
+        });
+        sets.push(SourceSet {
+            label: "total with the calibration".into(),
+            colour: 3,
+            dashed: false,
+            cov: with,
+            keep: Box::new(|_| true),
+            ellipses: true,
+        });
+    }
+    let unit = traj.unit();
+    let figs = SurveyFigures::new(
+        &name,
+        unit.name(),
+        1.0 / unit.to_metres(),
+        &sets,
+        a.sigma,
+        CONFIDENCE,
+        ELLIPSES,
+    )?;
+    survey_figures::write_all(&a.out, &figs)?;
+
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "{summary}")?;
+    let cal_files = if a.params.is_some() {
+        ", calibration_terms.json, calibration_summary.toml"
+    } else {
+        ""
+    };
+    writeln!(
+        out,
+        "wrote {}/{{stations.csv, sources.csv, summary.json{cal_files}}} and {} figures ({})",
+        a.out.display(),
+        survey_figures::FILES.len(),
+        survey_figures::FILES.join(", ")
+    )?;
+    Ok(())
+}
