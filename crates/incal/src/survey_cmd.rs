@@ -38,17 +38,19 @@ const FOREIGN: [&str; 6] = [
 /// Arguments of `incal survey`.
 #[derive(Args, Debug)]
 pub struct SurveyArgs {
-    /// Trajectory CSV: `md,inc_deg,az_deg` (+ optional `tvd`, `toolface_deg`), MD in the
-    /// site's depth unit, INC from vertical, AZ clockwise from the site's azimuth reference.
-    #[arg(long)]
-    pub trajectory: PathBuf,
-    /// Site TOML: latitude_deg, g_m_s2, b_nt, dip_deg, declination_deg, convergence_deg,
-    /// depth_unit (m or ft), azimuth_reference (true, grid or magnetic); all required.
-    #[arg(long)]
-    pub site: PathBuf,
+    /// (required) Trajectory CSV: `md,inc_deg,az_deg` (+ optional `tvd`, `toolface_deg`),
+    /// MD in the site's depth unit, INC from vertical, AZ clockwise from the site's azimuth
+    /// reference.
+    #[arg(long, value_name = "FILE")]
+    pub trajectory: Option<PathBuf>,
+    /// (required) Site TOML: latitude_deg, g_m_s2, b_nt, dip_deg, declination_deg,
+    /// convergence_deg, depth_unit (m or ft), azimuth_reference (true, grid or magnetic);
+    /// every key required.
+    #[arg(long, value_name = "SITE.toml")]
+    pub site: Option<PathBuf>,
     /// Tool model (TOML, or JSON with .json): the error sources; default the shipped
     /// ISCWSA MWD Rev5 (35 sources).
-    #[arg(long)]
+    #[arg(long, value_name = "FILE")]
     pub tool_model: Option<PathBuf>,
     /// Calibration covariance (`incal-calibration-covariance/1` JSON): its terms replace the
     /// tool model's sensor terms (ABXY ... MSZ); the figures show both.
@@ -56,11 +58,11 @@ pub struct SurveyArgs {
     pub params: Option<PathBuf>,
     /// Standard deviations of the printed semi-axes and horizontal ellipse, of
     /// summary.json and of the semi-axes figure (the plan and section ellipses are 95%).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, value_name = "N", default_value_t = 1.0)]
     pub sigma: f64,
-    /// Output folder: stations.csv, sources.csv, summary.json, the SVG figures.
-    #[arg(long)]
-    pub out: PathBuf,
+    /// (required) Output folder: stations.csv, sources.csv, summary.json, the SVG figures.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
 }
 
 /// Refuse an `--out` that is an input, a file, or a folder of another command's outputs,
@@ -86,19 +88,37 @@ fn check_out(out: &Path, inputs: &[&Path]) -> Result<()> {
     Ok(())
 }
 
+/// A flag `incal survey` cannot do without: its absence is bad input (exit 1, as every
+/// other error of the command), not a usage error.
+fn required<'a>(v: &'a Option<PathBuf>, flag: &str, what: &str) -> Result<&'a Path> {
+    v.as_deref()
+        .ok_or_else(|| anyhow!("missing {flag}: {what} (see `incal survey --help`)"))
+}
+
 /// `incal survey`.
 pub fn survey(a: &SurveyArgs) -> Result<()> {
-    let mut inputs: Vec<&Path> = vec![&a.trajectory, &a.site];
+    let trajectory = required(
+        &a.trajectory,
+        "--trajectory FILE",
+        "the stations CSV (md,inc_deg,az_deg)",
+    )?;
+    let site_path = required(
+        &a.site,
+        "--site SITE.toml",
+        "the site file (latitude_deg, g_m_s2, b_nt, dip_deg, declination_deg, convergence_deg, depth_unit, azimuth_reference)",
+    )?;
+    let out_dir = required(&a.out, "--out DIR", "the output folder")?;
+    let mut inputs: Vec<&Path> = vec![trajectory, site_path];
     inputs.extend(a.tool_model.as_deref());
     inputs.extend(a.params.as_deref());
-    check_out(&a.out, &inputs)?;
+    check_out(out_dir, &inputs)?;
     let opts = SurveyOptions {
-        trajectory: a.trajectory.clone(),
-        site: a.site.clone(),
+        trajectory: trajectory.to_path_buf(),
+        site: site_path.to_path_buf(),
         tool_model: a.tool_model.clone(),
         params: a.params.clone(),
         sigma: a.sigma,
-        out: a.out.clone(),
+        out: out_dir.to_path_buf(),
     };
     // a singular covariance names its parameter, not its file
     let name_params = |e: survey::Error| match (&e, &a.params) {
@@ -108,8 +128,8 @@ pub fn survey(a: &SurveyArgs) -> Result<()> {
     let summary = survey::run(&opts).map_err(name_params)?;
 
     // the figures: the same inputs, the sets of sources apart
-    let site = Site::from_path(&a.site)?;
-    let traj = Trajectory::from_path(&a.trajectory, site.depth_unit)?;
+    let site = Site::from_path(site_path)?;
+    let traj = Trajectory::from_path(trajectory, site.depth_unit)?;
     let model = match &a.tool_model {
         Some(p) => ToolModel::from_path(p)?,
         None => ToolModel::mwd_rev5(),
@@ -147,6 +167,7 @@ pub fn survey(a: &SurveyArgs) -> Result<()> {
         w
     });
     let name = model.name.clone();
+    // solid: the tool model's; dashed: with the calibration's terms
     let mut sets = vec![
         SourceSet {
             label: format!("total, {name}"),
@@ -159,7 +180,7 @@ pub fn survey(a: &SurveyArgs) -> Result<()> {
         SourceSet {
             label: format!("sensor terms of {name}"),
             colour: 1,
-            dashed: true,
+            dashed: false,
             cov: &base,
             keep: Box::new(|c| sensor.contains(c)),
             ellipses: false,
@@ -177,7 +198,7 @@ pub fn survey(a: &SurveyArgs) -> Result<()> {
         sets.push(SourceSet {
             label: "total with the calibration".into(),
             colour: 3,
-            dashed: false,
+            dashed: true,
             cov: with,
             keep: Box::new(|_| true),
             ellipses: true,
@@ -193,7 +214,7 @@ pub fn survey(a: &SurveyArgs) -> Result<()> {
         CONFIDENCE,
         ELLIPSES,
     )?;
-    survey_figures::write_all(&a.out, &figs)?;
+    survey_figures::write_all(out_dir, &figs)?;
 
     let mut out = std::io::stdout().lock();
     writeln!(out, "{summary}")?;
@@ -205,7 +226,7 @@ pub fn survey(a: &SurveyArgs) -> Result<()> {
     writeln!(
         out,
         "wrote {}/{{stations.csv, sources.csv, summary.json{cal_files}}} and {} figures ({})",
-        a.out.display(),
+        out_dir.display(),
         survey_figures::FILES.len(),
         survey_figures::FILES.join(", ")
     )?;

@@ -1,0 +1,316 @@
+//! `incal survey`, the real binary on real files: ISCWSA example well #1 (the tables, the
+//! workbook's semi-axes at TD, the figures), a calibration's covariance, and bad input.
+
+use assert_cmd::Command;
+use std::path::{Path, PathBuf};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn wells() -> PathBuf {
+    root().join("experiments/wells")
+}
+
+fn incal() -> Command {
+    let mut c = Command::cargo_bin("incal").unwrap();
+    c.current_dir(root());
+    c
+}
+
+/// Run `incal survey` with these arguments; (exit status, stdout, stderr).
+fn survey(args: &[&std::ffi::OsStr]) -> (i32, String, String) {
+    let out = incal().arg("survey").args(args).output().unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn os(s: &Path) -> &std::ffi::OsStr {
+    s.as_os_str()
+}
+
+fn well1_args<'a>(traj: &'a Path, site: &'a Path, out: &'a Path) -> Vec<&'a std::ffi::OsStr> {
+    vec![
+        "--trajectory".as_ref(),
+        os(traj),
+        "--site".as_ref(),
+        os(site),
+        "--out".as_ref(),
+        os(out),
+    ]
+}
+
+fn header(path: &Path) -> String {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .next()
+        .unwrap()
+        .to_string()
+}
+
+#[test]
+fn well1_writes_the_tables_the_workbooks_semi_axes_and_the_figures() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("well1");
+    let (traj, site) = (wells().join("well1.csv"), wells().join("well1_site.toml"));
+    let (code, stdout, stderr) = survey(&well1_args(&traj, &site, &out));
+    assert_eq!(code, 0, "{stderr}");
+    // the workbook's TD semi-axes sqrt(hh, ll, aa) = 22.656 / 95.258 / 10.585 m (its
+    // `well1_totals.csv`: aa = 112.0385 m^2, 10.5848 m), to the printed digits
+    assert!(
+        stdout.contains("high side 22.66 m, lateral 95.26 m, along hole 10.58 m"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("largest contributors at TD"), "{stdout}");
+    assert!(stdout.contains("AMIL"), "{stdout}");
+    assert_eq!(
+        header(&out.join("stations.csv")),
+        "md,north,east,tvd,nn,ee,vv,ne,nv,ev,hh,ll,aa,hl,ha,la"
+    );
+    assert_eq!(
+        header(&out.join("sources.csv")),
+        "md,source,nn,ee,vv,ne,nv,ev"
+    );
+    let stations = std::fs::read_to_string(out.join("stations.csv")).unwrap();
+    assert_eq!(stations.lines().count(), 1 + 268, "one row per station");
+    let td: Vec<f64> = stations
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert_eq!(td[0], 8000.0);
+    assert!(
+        (td[11] - 9074.149787691387).abs() < 1e-4 * 9074.0,
+        "ll {}",
+        td[11]
+    );
+    let sources = std::fs::read_to_string(out.join("sources.csv")).unwrap();
+    assert_eq!(
+        sources.lines().count(),
+        1 + 268 * 35,
+        "every source at every station"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["stations"], 268);
+    for f in ["semi_axes.svg", "plan_view.svg", "section_view.svg"] {
+        let svg = std::fs::read_to_string(out.join(f)).unwrap();
+        assert!(
+            svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"),
+            "{f}"
+        );
+        assert!(svg.contains("(m)"), "{f}: axes with units");
+    }
+    let plan = std::fs::read_to_string(out.join("plan_view.svg")).unwrap();
+    assert!(plan.contains("95%") && plan.contains("east (m)") && plan.contains("north (m)"));
+    let section = std::fs::read_to_string(out.join("section_view.svg")).unwrap();
+    assert!(section.contains("TVD (m)") && section.contains("vertical section (m)"));
+    // no calibration files without --params
+    assert!(!out.join("calibration_terms.json").exists());
+    // running again into the same folder is fine
+    let (code, _, stderr) = survey(&well1_args(&traj, &site, &out));
+    assert_eq!(code, 0, "{stderr}");
+}
+
+#[test]
+fn params_replace_the_sensor_terms_and_both_totals_are_drawn() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cal");
+    let (traj, site) = (wells().join("well1.csv"), wells().join("well1_site.toml"));
+    let params = wells().join("well1_calibration.json");
+    let mut args = well1_args(&traj, &site, &out);
+    args.extend(["--params".as_ref(), os(&params)]);
+    let (code, stdout, stderr) = survey(&args);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(
+        stdout.contains("sensor terms from the calibration"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("calibration toolface: averaged"),
+        "{stdout}"
+    );
+    let sources = std::fs::read_to_string(out.join("sources.csv")).unwrap();
+    assert!(sources.contains(",CAL-E1,") && !sources.contains(",MBZ,"));
+    assert!(out.join("calibration_terms.json").exists());
+    assert!(out.join("calibration_summary.toml").exists());
+    let semi = std::fs::read_to_string(out.join("semi_axes.svg")).unwrap();
+    assert!(semi.contains("calibration terms") && semi.contains("total with the calibration"));
+    let plan = std::fs::read_to_string(out.join("plan_view.svg")).unwrap();
+    assert!(plan.contains("total with the calibration, 95%"));
+}
+
+/// A copy of well #1's files in a temporary folder with one edit.
+fn edited(dir: &Path, file: &str, edit: impl Fn(&str) -> String) -> PathBuf {
+    let p = dir.join(file);
+    let s = std::fs::read_to_string(wells().join(file)).unwrap();
+    std::fs::write(&p, edit(&s)).unwrap();
+    p
+}
+
+#[test]
+fn bad_input_exits_1_naming_the_file_line_or_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let (traj, site) = (wells().join("well1.csv"), wells().join("well1_site.toml"));
+
+    // MD not increasing: line 5 of the file (comment, header, 0, 30, then 30 again)
+    let bad = edited(dir.path(), "well1.csv", |s| s.replacen("\n60,", "\n30,", 1));
+    let (code, _, err) = survey(&well1_args(&bad, &site, &out));
+    assert_eq!(code, 1, "{err}");
+    assert!(err.starts_with("Error: "), "{err}");
+    assert!(
+        err.contains("well1.csv") && err.contains("line 5") && err.contains("md"),
+        "{err}"
+    );
+
+    // INC outside [0, 180]
+    let bad = edited(dir.path(), "well1.csv", |s| {
+        s.replacen("\n60,0,0", "\n60,181,0", 1)
+    });
+    let (code, _, err) = survey(&well1_args(&bad, &site, &out));
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("line 5") && err.contains("inc_deg"), "{err}");
+
+    // AZ not finite
+    let bad = edited(dir.path(), "well1.csv", |s| {
+        s.replacen("\n60,0,0", "\n60,0,NaN", 1)
+    });
+    let (code, _, err) = survey(&well1_args(&bad, &site, &out));
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("line 5") && err.contains("az_deg"), "{err}");
+
+    // an unknown site key, a missing one
+    let bad = edited(dir.path(), "well1_site.toml", |s| {
+        format!("{s}magnetic_model = \"BGGM\"\n")
+    });
+    let (code, _, err) = survey(&well1_args(&traj, &bad, &out));
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("well1_site.toml") && err.contains("magnetic_model"),
+        "{err}"
+    );
+    let bad = edited(dir.path(), "well1_site.toml", |s| {
+        s.replace("dip_deg = 72\n", "")
+    });
+    let (code, _, err) = survey(&well1_args(&traj, &bad, &out));
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("well1_site.toml") && err.contains("dip_deg"),
+        "{err}"
+    );
+
+    // a singular calibration covariance: the file and the parameter
+    let bad = edited(dir.path(), "well1_calibration.json", |s| {
+        let mut v: serde_json::Value = serde_json::from_str(s).unwrap();
+        v["covariance"][17][17] = 0.0.into();
+        v["covariance"][8][17] = 0.0.into();
+        v["covariance"][17][8] = 0.0.into();
+        v.to_string()
+    });
+    let mut args = well1_args(&traj, &site, &out);
+    args.extend(["--params".as_ref(), os(&bad)]);
+    let (code, _, err) = survey(&args);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("well1_calibration.json") && err.contains("Om_z") && err.contains("singular"),
+        "{err}"
+    );
+    assert!(!out.exists(), "nothing written on bad input");
+}
+
+#[test]
+fn a_missing_site_flag_or_file_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let traj = wells().join("well1.csv");
+    let (code, _, err) = survey(&[
+        "--trajectory".as_ref(),
+        os(&traj),
+        "--out".as_ref(),
+        os(&out),
+    ]);
+    // bad input like any other: exit 1, the flag named
+    assert_eq!(code, 1, "{err}");
+    assert!(err.starts_with("Error: missing --site"), "{err}");
+    let missing = dir.path().join("nowhere.toml");
+    let (code, _, err) = survey(&well1_args(&traj, &missing, &out));
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("nowhere.toml"), "{err}");
+}
+
+#[test]
+fn an_out_that_is_an_input_or_another_commands_folder_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let traj = edited(dir.path(), "well1.csv", str::to_string);
+    let site = wells().join("well1_site.toml");
+    let before = std::fs::read(&traj).unwrap();
+    let (code, _, err) = survey(&well1_args(&traj, &site, &traj));
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.starts_with("Error: ") && err.contains("well1.csv"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read(&traj).unwrap(),
+        before,
+        "the input is untouched"
+    );
+
+    // an input inside --out under an output's name
+    let out = dir.path().join("o");
+    std::fs::create_dir(&out).unwrap();
+    let inside = out.join("stations.csv");
+    std::fs::copy(&traj, &inside).unwrap();
+    let (code, _, err) = survey(&well1_args(&inside, &site, &out));
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("stations.csv"), "{err}");
+
+    // a sweep's folder
+    let sweep = dir.path().join("sweep");
+    std::fs::create_dir(&sweep).unwrap();
+    std::fs::write(sweep.join("summary.md"), "# a sweep\n").unwrap();
+    let (code, _, err) = survey(&well1_args(&traj, &site, &sweep));
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("another command") && err.contains("summary.md"),
+        "{err}"
+    );
+    assert!(!sweep.join("stations.csv").exists());
+}
+
+#[test]
+fn a_well_in_feet_reports_feet_and_the_same_covariances() {
+    let dir = tempfile::tempdir().unwrap();
+    let (traj_m, site_m) = (wells().join("well1.csv"), wells().join("well1_site.toml"));
+    let traj_ft = edited(dir.path(), "well1.csv", |s| {
+        s.lines()
+            .map(|l| match l.split_once(',') {
+                Some((md, rest)) if md.parse::<f64>().is_ok() => {
+                    format!("{},{rest}", md.parse::<f64>().unwrap() / 0.3048)
+                }
+                _ => l.to_string(),
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    });
+    let site_ft = edited(dir.path(), "well1_site.toml", |s| {
+        s.replace("depth_unit = \"m\"", "depth_unit = \"ft\"")
+    });
+    let (out_m, out_ft) = (dir.path().join("m"), dir.path().join("ft"));
+    let (code, m, err) = survey(&well1_args(&traj_m, &site_m, &out_m));
+    assert_eq!(code, 0, "{err}");
+    let (code, ft, err) = survey(&well1_args(&traj_ft, &site_ft, &out_ft));
+    assert_eq!(code, 0, "{err}");
+    let line = |s: &str| s.lines().nth(1).unwrap().to_string();
+    assert_eq!(line(&m), line(&ft), "semi-axes in m either way");
+    assert!(ft.contains("ft"), "{ft}");
+    let plan = std::fs::read_to_string(out_ft.join("plan_view.svg")).unwrap();
+    assert!(plan.contains("east (ft)"));
+}
