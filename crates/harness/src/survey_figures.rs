@@ -651,10 +651,15 @@ fn draw_view(path: &Path, fig: &ViewFigure) -> Drawn {
             }
         }
     }
-    // the stations of the ellipses, labelled by MD once (from the first set): right of the
-    // ellipse, else left, above or below, where the label overlaps no other label and
-    // stays inside the figure
+    // the stations of the ellipses, labelled by MD once (from the first set): beside the
+    // ellipse (right, then left; level with it, above or below), else above or below it,
+    // where the label crosses neither the path nor another label and stays inside
     if let Some(s) = fig.sets.first() {
+        let path_px: Vec<(i32, i32)> = fig
+            .path
+            .iter()
+            .map(|&(x, y)| chart.backend_coord(&(x, sy * y)))
+            .collect();
         let mut placed: Vec<(i32, i32, i32, i32)> = Vec::new();
         for e in &s.ellipses {
             let p = (e.centre.0, sy * e.centre.1);
@@ -675,19 +680,28 @@ fn draw_view(path: &Path, fig: &ViewFigure) -> Drawn {
             let (cx, cy) = chart.backend_coord(&p);
             let label = format!("MD {}", tick(e.md));
             let (w, h) = (9 * label.chars().count() as i32, 16);
+            let (right, left) = (r.max(cx + 4) + 6, l.min(cx - 4) - 6 - w);
             let candidates = [
-                (r.max(cx + 4) + 6, cy - h / 2),
-                (l.min(cx - 4) - 6 - w, cy - h / 2),
+                (right, cy - h / 2),
+                (right, cy - h - 4),
+                (right, cy + 4),
+                (left, cy - h / 2),
+                (left, cy - h - 4),
+                (left, cy + 4),
                 (cx - w / 2, t - 4 - h),
                 (cx - w / 2, b + 4),
             ];
             let fits = |&(x, y): &(i32, i32)| {
+                let clear = |&(a, b2, c, d): &(i32, i32, i32, i32)| {
+                    x >= c || a >= x + w || y >= d || b2 >= y + h
+                };
                 x >= 0
                     && x + w <= VIEW_WIDTH as i32
                     && y >= 0
-                    && !placed
-                        .iter()
-                        .any(|&(a, b2, c, d)| x < c && a < x + w && y < d && b2 < y + h)
+                    && placed.iter().all(clear)
+                    && path_px.iter().all(|&(px, py)| {
+                        px < x - 2 || px > x + w + 2 || py < y - 2 || py > y + h + 2
+                    })
             };
             let (x, y) = candidates
                 .iter()

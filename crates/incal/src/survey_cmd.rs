@@ -54,7 +54,7 @@ pub struct SurveyArgs {
     pub tool_model: Option<PathBuf>,
     /// Calibration covariance (`incal-calibration-covariance/1` JSON): its terms replace the
     /// tool model's sensor terms (ABXY ... MSZ); the figures show both.
-    #[arg(long)]
+    #[arg(long, value_name = "P.json")]
     pub params: Option<PathBuf>,
     /// Standard deviations of the printed semi-axes and horizontal ellipse, of
     /// summary.json and of the semi-axes figure (the plan and section ellipses are 95%).

@@ -239,6 +239,16 @@ mod tests {
         };
         let m = e("md,inc_deg,az_deg\n0,0,0\n10,5,0\n10,6,0\n");
         assert!(m.starts_with("w.csv, line 4") && m.contains("md"), "{m}");
+        // a comment line above the header counts in the line numbers
+        let m = e("# provenance\nmd,inc_deg,az_deg\n0,0,0\n10,5,0\n10,6,0\n");
+        assert!(m.starts_with("w.csv, line 5") && m.contains("md"), "{m}");
+        let m = e("# provenance\nmd,inc_deg,azimuth\n0,0,0\n");
+        assert!(
+            m.starts_with("w.csv, line 2") && m.contains("az_deg"),
+            "{m}"
+        );
+        let t = Trajectory::from_csv_str("# p\nmd,inc_deg,az_deg\n0,0,0\n10,5,0\n", "w.csv", u);
+        assert_eq!(t.map(|t| t.len()).ok(), Some(2));
         let m = e("md,inc_deg,az_deg\r\n0,0,0\r\n10,5,0\r\n10,6,0\r\n");
         assert!(m.starts_with("w.csv, line 4") && m.contains("md"), "{m}");
         let m = e("md,inc_deg,az_deg\n0,0,0\n10,181,0\n");
