@@ -660,6 +660,8 @@ fn draw_view(path: &Path, fig: &ViewFigure) -> Drawn {
             .iter()
             .map(|&(x, y)| chart.backend_coord(&(x, sy * y)))
             .collect();
+        // inside the plotting area (right of the y labels), or into the right margin
+        let (xr, yr) = chart.plotting_area().get_pixel_range();
         let mut placed: Vec<(i32, i32, i32, i32)> = Vec::new();
         for e in &s.ellipses {
             let p = (e.centre.0, sy * e.centre.1);
@@ -695,9 +697,10 @@ fn draw_view(path: &Path, fig: &ViewFigure) -> Drawn {
                 let clear = |&(a, b2, c, d): &(i32, i32, i32, i32)| {
                     x >= c || a >= x + w || y >= d || b2 >= y + h
                 };
-                x >= 0
+                x >= xr.start
                     && x + w <= VIEW_WIDTH as i32
-                    && y >= 0
+                    && y >= yr.start
+                    && y + h <= yr.end
                     && placed.iter().all(clear)
                     && path_px.iter().all(|&(px, py)| {
                         px < x - 2 || px > x + w + 2 || py < y - 2 || py > y + h + 2
