@@ -160,31 +160,33 @@ fn bad_input_exits_1_naming_the_file_line_or_key() {
     let out = dir.path().join("out");
     let (traj, site) = (wells().join("well1.csv"), wells().join("well1_site.toml"));
 
-    // MD not increasing: line 5 of the file (comment, header, 0, 30, then 30 again)
-    let bad = edited(dir.path(), "well1.csv", |s| s.replacen("\n60,", "\n30,", 1));
+    // MD not increasing: line 4 of the file (header, 0, 30, then 30 again)
+    let bad = edited(dir.path(), "well1.csv", |s| {
+        s.replacen("\n60,0,0,60", "\n30,0,0,60", 1)
+    });
     let (code, _, err) = survey(&well1_args(&bad, &site, &out));
     assert_eq!(code, 1, "{err}");
     assert!(err.starts_with("Error: "), "{err}");
     assert!(
-        err.contains("well1.csv") && err.contains("line 5") && err.contains("md"),
+        err.contains("well1.csv") && err.contains("line 4") && err.contains("md"),
         "{err}"
     );
 
     // INC outside [0, 180]
     let bad = edited(dir.path(), "well1.csv", |s| {
-        s.replacen("\n60,0,0", "\n60,181,0", 1)
+        s.replacen("\n60,0,0,60", "\n60,181,0,60", 1)
     });
     let (code, _, err) = survey(&well1_args(&bad, &site, &out));
     assert_eq!(code, 1, "{err}");
-    assert!(err.contains("line 5") && err.contains("inc_deg"), "{err}");
+    assert!(err.contains("line 4") && err.contains("inc_deg"), "{err}");
 
     // AZ not finite
     let bad = edited(dir.path(), "well1.csv", |s| {
-        s.replacen("\n60,0,0", "\n60,0,NaN", 1)
+        s.replacen("\n60,0,0,60", "\n60,0,NaN,60", 1)
     });
     let (code, _, err) = survey(&well1_args(&bad, &site, &out));
     assert_eq!(code, 1, "{err}");
-    assert!(err.contains("line 5") && err.contains("az_deg"), "{err}");
+    assert!(err.contains("line 4") && err.contains("az_deg"), "{err}");
 
     // an unknown site key, a missing one
     let bad = edited(dir.path(), "well1_site.toml", |s| {
@@ -197,7 +199,7 @@ fn bad_input_exits_1_naming_the_file_line_or_key() {
         "{err}"
     );
     let bad = edited(dir.path(), "well1_site.toml", |s| {
-        s.replace("dip_deg = 72\n", "")
+        s.replace("dip_deg = 72.0\n", "")
     });
     let (code, _, err) = survey(&well1_args(&traj, &bad, &out));
     assert_eq!(code, 1, "{err}");
@@ -289,13 +291,17 @@ fn an_out_that_is_an_input_or_another_commands_folder_is_refused() {
 fn a_well_in_feet_reports_feet_and_the_same_covariances() {
     let dir = tempfile::tempdir().unwrap();
     let (traj_m, site_m) = (wells().join("well1.csv"), wells().join("well1_site.toml"));
+    // MD and TVD (columns 1 and 4) in feet
     let traj_ft = edited(dir.path(), "well1.csv", |s| {
         s.lines()
-            .map(|l| match l.split_once(',') {
-                Some((md, rest)) if md.parse::<f64>().is_ok() => {
-                    format!("{},{rest}", md.parse::<f64>().unwrap() / 0.3048)
+            .map(|l| {
+                let mut v: Vec<String> = l.split(',').map(str::to_string).collect();
+                for i in [0, 3] {
+                    if let Ok(x) = v[i].parse::<f64>() {
+                        v[i] = (x / 0.3048).to_string();
+                    }
                 }
-                _ => l.to_string(),
+                v.join(",")
             })
             .collect::<Vec<_>>()
             .join("\n")

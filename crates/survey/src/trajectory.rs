@@ -77,22 +77,19 @@ impl Trajectory {
             line,
             message,
         };
-        // lines starting with `#` are comments (a provenance line above the header)
         let mut rdr = csv::ReaderBuilder::new()
             .trim(csv::Trim::All)
             .flexible(false)
-            .comment(Some(b'#'))
             .from_reader(s.as_bytes());
-        let header_line = 1 + s.lines().take_while(|l| l.starts_with('#')).count();
         let headers = rdr
             .headers()
-            .map_err(|e| err(header_line, format!("cannot read the header: {e}")))?
+            .map_err(|e| err(1, format!("cannot read the header: {e}")))?
             .clone();
         let col = |name: &str| headers.iter().position(|h| h == name);
         let need = |name: &str| {
             col(name).ok_or_else(|| {
                 err(
-                    header_line,
+                    1,
                     format!("missing column `{name}` (need md, inc_deg, az_deg; optional tvd, toolface_deg)"),
                 )
             })
@@ -101,7 +98,7 @@ impl Trajectory {
         let (c_tvd, c_tf) = (col("tvd"), col("toolface_deg"));
         for h in headers.iter() {
             if !["md", "inc_deg", "az_deg", "tvd", "toolface_deg"].contains(&h) {
-                return Err(err(header_line, format!("unknown column `{h}`")));
+                return Err(err(1, format!("unknown column `{h}`")));
             }
         }
         // line numbers from byte offsets: on CRLF input the csv crate starts a record at
@@ -239,16 +236,6 @@ mod tests {
         };
         let m = e("md,inc_deg,az_deg\n0,0,0\n10,5,0\n10,6,0\n");
         assert!(m.starts_with("w.csv, line 4") && m.contains("md"), "{m}");
-        // a comment line above the header counts in the line numbers
-        let m = e("# provenance\nmd,inc_deg,az_deg\n0,0,0\n10,5,0\n10,6,0\n");
-        assert!(m.starts_with("w.csv, line 5") && m.contains("md"), "{m}");
-        let m = e("# provenance\nmd,inc_deg,azimuth\n0,0,0\n");
-        assert!(
-            m.starts_with("w.csv, line 2") && m.contains("az_deg"),
-            "{m}"
-        );
-        let t = Trajectory::from_csv_str("# p\nmd,inc_deg,az_deg\n0,0,0\n10,5,0\n", "w.csv", u);
-        assert_eq!(t.map(|t| t.len()).ok(), Some(2));
         let m = e("md,inc_deg,az_deg\r\n0,0,0\r\n10,5,0\r\n10,6,0\r\n");
         assert!(m.starts_with("w.csv, line 4") && m.contains("md"), "{m}");
         let m = e("md,inc_deg,az_deg\n0,0,0\n10,181,0\n");
