@@ -5,6 +5,7 @@ use crate::ellipsoid::{self, sym_to};
 use crate::error::{Error, Result};
 use crate::frame::{World, inc_az, partner_axes, pointing_frame};
 use crate::joint::{Data, DipParam, Joint, Layout};
+use crate::terms::{Basis, Candidate, Family, SensorTerms, TermsSpec};
 use crate::{NamedJacobian, Pointing};
 use model::{
     BodyAxis, ProbeTemperature, SensorErrors, SensorTemperature, Shot, TemperatureModel,
@@ -32,19 +33,22 @@ pub enum Stage {
     Joint,
 }
 
-/// Optional non-linear terms: an odd polynomial per axis of each sensor.
+/// Optional non-linear terms per raw axis of each sensor (see [`crate::terms`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum NonLinear {
     /// Linear model (the default).
     #[default]
     Off,
-    /// `order` odd terms per axis: 1 = cubic, 2 = cubic + quintic.
+    /// `order` odd terms per axis of both sensors (1 = cubic, 2 = cubic + quintic), on
+    /// the two raw axes across the pointing axis, without shrinkage.
     Order(usize),
-    /// The order in `0..=max_order` with the best leave-one-out accuracy (a higher order
-    /// must improve it by more than [`crate::NL_MIN_GAIN`] to be chosen).
+    /// Chosen from the shots by [`crate::select`]: the linear model or one candidate of
+    /// [`Options::families`] (odd orders up to `max_order`), by a leave-one-out of the
+    /// calibration's own shots (one Gauss-Newton step per held-out shot) and the
+    /// one-standard-error rule.
     Auto {
-        /// Highest order tried (at most 2).
+        /// Highest odd order among the candidates (at most 2).
         max_order: usize,
     },
 }
@@ -72,6 +76,8 @@ pub struct Options {
     /// The reference temperature T0, degC, of the temperature terms (default: the mean of
     /// the shots' temperatures).
     pub t0_c: Option<f64>,
+    /// The candidate families of [`NonLinear::Auto`] (default all three).
+    pub families: Vec<Family>,
 }
 
 impl Default for Options {
@@ -87,6 +93,7 @@ impl Default for Options {
             unweighted: false,
             temperature: TemperatureOrder::None,
             t0_c: None,
+            families: Family::ALL.to_vec(),
         }
     }
 }
@@ -117,7 +124,12 @@ impl Options {
         self.t0_c = t0;
         self
     }
-    fn check(&self) -> Result<()> {
+    /// Set the candidate families of [`NonLinear::Auto`].
+    pub fn families(mut self, f: &[Family]) -> Self {
+        self.families = f.to_vec();
+        self
+    }
+    pub(crate) fn check(&self) -> Result<()> {
         if let Some(d) = self.dip_deg
             && !(d.is_finite() && d.abs() < 90.0)
         {
@@ -202,11 +214,15 @@ pub struct FieldCalibration {
     pub acc: SensorErrors,
     /// Magnetometer `K_m`, `O_m` in the same body frame (calibrated field: mean norm 1).
     pub mag: SensorErrors,
-    /// Odd-polynomial coefficients of the accelerometer, per order (cubic, quintic) and
-    /// axis, applied to `K_g^-1 (G' - O_g)`; empty for the linear model.
-    pub nonlinear_acc: Vec<[f64; 3]>,
+    /// Non-linear terms of the accelerometer, per raw axis, applied to `G' - O_g` before
+    /// `K_g^-1` (`None`: linear).
+    pub nonlinear_acc: Option<SensorTerms>,
     /// The same for the magnetometer.
-    pub nonlinear_mag: Vec<[f64; 3]>,
+    pub nonlinear_mag: Option<SensorTerms>,
+    /// The candidate model fitted (linear, or a family with its shrinkage).
+    pub candidate: Candidate,
+    /// With [`NonLinear::Auto`]: how the candidate was chosen.
+    pub selection: Option<crate::select::SelectionReport>,
     /// The pointing axis, a unit body-frame vector.
     pub pointing_axis: Vector3<f64>,
     /// The dip (known or estimated), degrees.
@@ -331,13 +347,24 @@ pub fn calibrate(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<Field
     let order = match opts.nonlinear {
         NonLinear::Off => 0,
         NonLinear::Order(k) => k,
-        NonLinear::Auto { max_order } => {
-            return crate::evaluate::choose_order(shots, axis, opts, max_order).map(|(c, _)| c);
-        }
+        NonLinear::Auto { .. } => return crate::select::select(shots, axis, opts),
     };
     let prep = prepare(shots, opts.stage != Stage::Ellipsoid)?;
     let order = if opts.stage == Stage::Joint { order } else { 0 };
-    calibrate_prepared(&prep, axis, opts, order)
+    calibrate_prepared(&prep, axis, opts, odd_spec(order, axis))
+}
+
+/// Odd terms of `order` on both sensors, across the pointing axis.
+pub(crate) fn odd_spec(order: usize, axis: BodyAxis) -> TermsSpec {
+    if order == 0 {
+        return TermsSpec::NONE;
+    }
+    let b = Some(Basis::Odd { order });
+    TermsSpec {
+        acc: b,
+        mag: b,
+        axes: crate::terms::across_axes(axis),
+    }
 }
 
 /// As [`calibrate`], for shots that may have no same-direction groups, e.g. the positions
@@ -363,14 +390,14 @@ pub fn calibrate_ungrouped(
     };
     let prep = prepare(shots, false)?;
     let order = if opts.stage == Stage::Joint { order } else { 0 };
-    calibrate_prepared(&prep, axis, opts, order)
+    calibrate_prepared(&prep, axis, opts, odd_spec(order, axis))
 }
 
 pub(crate) fn calibrate_prepared(
     prep: &Prepared,
     axis: BodyAxis,
     opts: &Options,
-    order: usize,
+    nl: TermsSpec,
 ) -> Result<FieldCalibration> {
     let eg = ellipsoid::fit(&prep.g, "accelerometer")?;
     let em = ellipsoid::fit(&prep.m, "magnetometer")?;
@@ -407,7 +434,7 @@ pub(crate) fn calibrate_prepared(
         pointing_axis: p,
         dip_deg: dip.to_degrees(),
     };
-    build(prep, axis, opts, order, &start)
+    build(prep, axis, opts, nl, 0.0, &start)
 }
 
 /// A starting point of the joint refinement, in raw units. Unlike
@@ -457,16 +484,17 @@ pub fn refine_from(
     };
     opts.check()?;
     let prep = prepare(shots, true)?;
-    build(&prep, axis, &opts, order, start)
+    build(&prep, axis, &opts, odd_spec(order, axis), 0.0, start)
 }
 
 /// Set up the joint problem at `start` (gauge-fixed: the body frame is turned so that
 /// `A_g` is symmetric) and, at the joint stage, solve it.
-fn build(
+pub(crate) fn build(
     prep: &Prepared,
     axis: BodyAxis,
     opts: &Options,
-    order: usize,
+    nl: TermsSpec,
+    ridge: f64,
     start: &Start,
 ) -> Result<FieldCalibration> {
     let known = opts.dip_deg.map(f64::to_radians);
@@ -516,6 +544,7 @@ fn build(
             crate::joint::weights(dip)
         },
         dt,
+        ridge,
     };
     let layout = Layout {
         n_groups,
@@ -523,7 +552,7 @@ fn build(
             Some(d) => DipParam::Known(d),
             None => DipParam::Estimated,
         },
-        order,
+        nl,
         temp: opts.temperature,
         axis,
         full: false,
@@ -577,17 +606,8 @@ pub(crate) fn refine(
         }
     })?;
     let (rows, params) = trr::Problem::dims(&prob);
-    // Back to the explicit parameters: the eliminated ones are their residuals' means.
     let (dip, groups) = prob.profile(&rep.x);
-    let x = &mut inner.x;
-    x[..l.dip()].copy_from_slice(&rep.x[..l.dip()]);
-    if let Some(d) = dip {
-        x[l.dip()] = d;
-    }
-    x[l.nlg()..l.grp()].copy_from_slice(&rep.x[l.dip()..]);
-    for (k, ab) in groups.iter().enumerate() {
-        x[l.grp() + 2 * k..l.grp() + 2 * k + 2].copy_from_slice(ab);
-    }
+    write_back(&mut inner.x, l, &rep.x, dip, &groups);
     Ok(SolveSummary {
         converged: rep.status.is_success(),
         status: rep.status,
@@ -599,6 +619,25 @@ pub(crate) fn refine(
         rows,
         params,
     })
+}
+
+/// Back to the explicit parameters `x` (layout `l`) from the reduced solution `xr`: the
+/// eliminated ones (`dip`, the groups' `(a, b)`) are their residuals' means.
+pub(crate) fn write_back(
+    x: &mut [f64],
+    l: Layout,
+    xr: &[f64],
+    dip: Option<f64>,
+    groups: &[[f64; 2]],
+) {
+    x[..l.dip()].copy_from_slice(&xr[..l.dip()]);
+    if let Some(d) = dip {
+        x[l.dip()] = d;
+    }
+    x[l.nlg()..l.grp()].copy_from_slice(&xr[l.dip()..]);
+    for (k, ab) in groups.iter().enumerate() {
+        x[l.grp() + 2 * k..l.grp() + 2 * k + 2].copy_from_slice(ab);
+    }
 }
 
 /// A unit vector `d` and two unit vectors across it, `[d, t1, t2]`, right-handed.
@@ -643,24 +682,39 @@ pub(crate) fn assemble(
         o2: t.o2 * (s / (ts * ts)),
     };
     let (tg, tm) = (raw_temp(&pr.tg, sg), raw_temp(&pr.tm, sm));
-    if l.order == 0 {
+    // Non-linear terms in raw units: evaluated at `u / s`, scaled by `s`.
+    let sensor_terms = |b: Option<Basis>, c: &[[f64; 3]], s: f64| {
+        b.map(|basis| SensorTerms {
+            basis,
+            axes: l.nl.axes,
+            scale: s,
+            coefficients: c.to_vec(),
+        })
+    };
+    let terms_g = sensor_terms(l.nl.acc, &pr.cg, sg);
+    let terms_m = sensor_terms(l.nl.mag, &pr.cm, sm);
+    {
         // Normalise: mean calibrated norm 1 (the magnitude residuals already make it so
-        // within the noise; this makes it exact).
+        // within the noise; this makes it exact). The terms act before `A`, so scaling
+        // `A` scales the calibrated vectors, terms or not.
         let dt = |i: usize| inner.data.dt.get(i).map_or(0.0, |t| t * ts);
         let mean = |a: &Matrix3<f64>,
                     o: &Vector3<f64>,
+                    tr: Option<&SensorTerms>,
                     t: &SensorTemperature,
                     d: &[Vector3<f64>],
                     c: &Vector3<f64>,
                     s: f64| {
             d.iter()
                 .enumerate()
-                .map(|(i, v)| thermal(a, o, t, &(v * s + c), dt(i)).norm())
+                .map(|(i, v)| {
+                    crate::terms::correct_sensor(a, o, tr, t, &(v * s + c), dt(i)).norm()
+                })
                 .sum::<f64>()
                 / d.len() as f64
         };
-        let kg = mean(&a_g, &og, &tg, &inner.data.g, &cg, sg);
-        let km = mean(&a_m, &om, &tm, &inner.data.m, &cm, sm);
+        let kg = mean(&a_g, &og, terms_g.as_ref(), &tg, &inner.data.g, &cg, sg);
+        let km = mean(&a_m, &om, terms_m.as_ref(), &tm, &inner.data.m, &cm, sm);
         if kg > 0.0 && km > 0.0 {
             a_g /= kg;
             a_m /= km;
@@ -690,8 +744,13 @@ pub(crate) fn assemble(
         axis,
         acc: SensorErrors::new(inv(&a_g, "accelerometer")?, og),
         mag: SensorErrors::new(inv(&a_m, "magnetometer")?, om),
-        nonlinear_acc: pr.cg.clone(),
-        nonlinear_mag: pr.cm.clone(),
+        nonlinear_acc: terms_g,
+        nonlinear_mag: terms_m,
+        candidate: Candidate {
+            spec: l.nl,
+            tau: 0.0,
+        },
+        selection: None,
         pointing_axis: pr.p,
         dip_deg: pr.dip.to_degrees(),
         groups,
@@ -708,17 +767,6 @@ pub(crate) fn assemble(
     })
 }
 
-/// `D^-1 A (v - O - O1 dT - O2 dT^2)`, `D = I + S1 dT + S2 dT^2`.
-#[inline]
-fn thermal(
-    a: &Matrix3<f64>,
-    o: &Vector3<f64>,
-    t: &SensorTemperature,
-    v: &Vector3<f64>,
-    dt: f64,
-) -> Vector3<f64> {
-    (a * (v - o - t.offset_change(dt))).component_div(&t.scale_factors(dt))
-}
 
 impl FieldCalibration {
     /// Calibrated body-frame gravity and field of one raw reading pair recorded at
@@ -760,10 +808,22 @@ impl FieldCalibration {
                 (&t.coefficients.acc, &t.coefficients.mag, dt)
             }
         };
-        let xg = thermal(&self.a_g, &self.acc.o, tg, g, dt);
-        let xm = thermal(&self.a_m, &self.mag.o, tm, m, dt);
-        let (gc, _) = crate::joint::odd_poly(&xg, &self.nonlinear_acc);
-        let (mc, _) = crate::joint::odd_poly(&xm, &self.nonlinear_mag);
+        let gc = crate::terms::correct_sensor(
+            &self.a_g,
+            &self.acc.o,
+            self.nonlinear_acc.as_ref(),
+            tg,
+            g,
+            dt,
+        );
+        let mc = crate::terms::correct_sensor(
+            &self.a_m,
+            &self.mag.o,
+            self.nonlinear_mag.as_ref(),
+            tm,
+            m,
+            dt,
+        );
         Ok((gc, mc))
     }
 

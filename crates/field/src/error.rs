@@ -165,6 +165,31 @@ pub enum Error {
     /// A non-linear order above 2.
     #[error("non-linear order {0} is not supported: use 0 (off), 1 (cubic) or 2 (cubic + quintic)")]
     NonLinearOrder(usize),
+    /// A held-out shot that is not a grouped shot of the set.
+    #[error(
+        "shot {index} of {shots} is not a grouped shot: a held-out error compares a shot of a \
+         same-direction group with the rest of its group"
+    )]
+    NotGrouped {
+        /// The index asked for.
+        index: usize,
+        /// Shots in the set.
+        shots: usize,
+    },
+    /// A one-step leave-one-out or a selection asked of a calibration without the joint
+    /// refinement (or of other shots than its own).
+    #[error(
+        "a one-step leave-one-out needs a joint-stage calibration and the shots it was \
+         fitted on"
+    )]
+    NotJoint,
+    /// A non-linear candidate that cannot be fitted (a prior size that is not positive, a
+    /// basis outside the supported sizes).
+    #[error(
+        "non-linear candidate {0} cannot be fitted: tau must be positive and finite, odd \
+         orders 1-2, Gaussian centres 1-9"
+    )]
+    Candidate(String),
     /// A temperature fit, or a calibration with temperature terms, given a shot without a
     /// temperature.
     #[error(

@@ -5,16 +5,11 @@ use crate::calibration::{
     FieldCalibration, NonLinear, Options, Prepared, Stage, assemble, calibrate_prepared, prepare,
     refine,
 };
+use crate::select::NestedLoo;
 use crate::error::{Error, Result};
 use model::{BodyAxis, Shot};
 use nalgebra::Vector3;
 use serde::Serialize;
-
-/// Relative improvement of the leave-one-out accuracy a higher non-linear order must bring
-/// to be chosen by [`NonLinear::Auto`]: 5 %, about the trial-to-trial scatter of the
-/// accuracy of 16 grouped shots (each error is a noisy angle; the mean of 16 has a relative
-/// scatter of roughly 0.5 / sqrt(16) ~ 12 %, and half of that is kept as a margin).
-pub const NL_MIN_GAIN: f64 = 0.05;
 
 /// One held-out shot.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -26,15 +21,6 @@ pub struct LooShot {
     /// Angle between its pointing direction and the mean direction of the rest of its
     /// group, both with the calibration fitted without it, degrees.
     pub error_deg: f64,
-}
-
-/// The accuracy of one non-linear order.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct OrderScore {
-    /// Non-linear order (0 = linear).
-    pub order: usize,
-    /// Its leave-one-out accuracy, degrees.
-    pub accuracy_deg: f64,
 }
 
 /// Leave-one-out accuracy.
@@ -55,10 +41,13 @@ pub struct LooReport {
     pub iterations: usize,
     /// The stage evaluated.
     pub stage: Stage,
-    /// The non-linear order used.
+    /// The odd non-linear order of a fixed model (`NonLinear::Order`); 0 for the linear
+    /// model, another family, and `NonLinear::Auto` (whose choices, fold by fold, are in
+    /// `nested`).
     pub order: usize,
-    /// With `NonLinear::Auto`: the accuracy of each order tried.
-    pub tried: Vec<OrderScore>,
+    /// With `NonLinear::Auto`: the nested leave-one-out (each fold chooses its own terms
+    /// from its training shots).
+    pub nested: Option<NestedLoo>,
 }
 
 /// In-sample figures of a calibration on a set of shots.
@@ -156,10 +145,31 @@ pub fn evaluate(cal: &FieldCalibration, shots: &[Shot]) -> Result<Evaluation> {
 ///
 /// At the joint stage each refit starts from the full-data solution (the same estimator
 /// on the reduced data, found from a start inside its basin); the earlier stages are
-/// closed-form and are recomputed from scratch.
+/// closed-form and are recomputed from scratch. With `NonLinear::Auto` it is the nested
+/// leave-one-out ([`crate::nested_loo`]): each fold calibrates its training shots from
+/// scratch, choosing its terms from them alone.
 pub fn loo(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<LooReport> {
-    if let NonLinear::Auto { max_order } = opts.nonlinear {
-        return choose_order(shots, axis, opts, max_order).map(|(_, r)| r);
+    if let NonLinear::Auto { .. } = opts.nonlinear {
+        let n = crate::select::nested_loo(shots, axis, opts)?;
+        return Ok(LooReport {
+            accuracy_deg: n.mean_deg,
+            rms_deg: n.rms_deg,
+            max_deg: n.max_deg,
+            shots: n
+                .per_fold
+                .iter()
+                .map(|f| LooShot {
+                    index: f.index,
+                    group: f.group,
+                    error_deg: f.error_deg,
+                })
+                .collect(),
+            unconverged: 0,
+            iterations: 0,
+            stage: Stage::Joint,
+            order: 0,
+            nested: Some(n),
+        });
     }
     let cal = crate::calibrate(shots, axis, opts)?;
     loo_of(shots, &cal, axis, opts)
@@ -174,7 +184,11 @@ pub fn loo_of(
     opts: &Options,
 ) -> Result<LooReport> {
     let prep = prepare(shots, true)?;
-    let order = cal.inner.layout.order;
+    let spec = cal.inner.layout.nl;
+    let order = match spec.acc {
+        Some(crate::terms::Basis::Odd { order }) => order,
+        _ => 0,
+    };
     let opts = Options {
         stage: cal.stage,
         ..opts.clone()
@@ -193,7 +207,7 @@ pub fn loo_of(
             iterations += s.iterations;
             assemble(inner, axis, cal.stage, Some(s), &prep.counts)?
         } else {
-            calibrate_prepared(&without(&prep, i), axis, &opts, order)?
+            calibrate_prepared(&without(&prep, i), axis, &opts, spec)?
         };
         let wi = ci.direction_of(&shots[i].g, &shots[i].m, shots[i].temp_c, i)?;
         let mut rest = Vector3::zeros();
@@ -218,9 +232,10 @@ pub fn loo_of(
         iterations,
         stage: cal.stage,
         order,
-        tried: Vec::new(),
+        nested: None,
     })
 }
+
 
 fn without(p: &Prepared, i: usize) -> Prepared {
     let keep = |v: &Vec<Vector3<f64>>| {
@@ -254,41 +269,4 @@ fn without(p: &Prepared, i: usize) -> Prepared {
             .map(|(_, t)| *t)
             .collect(),
     }
-}
-
-/// Fit orders `0..=max_order`, keep the one with the best leave-one-out accuracy (a higher
-/// order must gain more than [`NL_MIN_GAIN`]).
-pub(crate) fn choose_order(
-    shots: &[Shot],
-    axis: BodyAxis,
-    opts: &Options,
-    max_order: usize,
-) -> Result<(FieldCalibration, LooReport)> {
-    if max_order > 2 {
-        return Err(Error::NonLinearOrder(max_order));
-    }
-    let mut best: Option<(FieldCalibration, LooReport)> = None;
-    let mut tried = Vec::new();
-    for order in 0..=max_order {
-        let o = Options {
-            nonlinear: NonLinear::Order(order),
-            stage: Stage::Joint,
-            ..opts.clone()
-        };
-        let cal = crate::calibrate(shots, axis, &o)?;
-        let rep = loo_of(shots, &cal, axis, &o)?;
-        tried.push(OrderScore {
-            order,
-            accuracy_deg: rep.accuracy_deg,
-        });
-        let better = best
-            .as_ref()
-            .is_none_or(|(_, b)| rep.accuracy_deg < b.accuracy_deg * (1.0 - NL_MIN_GAIN));
-        if better {
-            best = Some((cal, rep));
-        }
-    }
-    let (cal, mut rep) = best.ok_or(Error::NonLinearOrder(max_order))?;
-    rep.tried = tried;
-    Ok((cal, rep))
 }

@@ -7,9 +7,10 @@
 //! sqrt(1 - a_k^2 - b_k^2) d0_k` with `(t1, t2)` a fixed basis across the group's starting
 //! direction `d0_k`; eliminated, `d_k` is the unit vector nearest the group's `w`.
 //!
-//! Calibrated vectors: `g = h(D_g^-1 A_g (G' - O_g(T)); c_g)`, `m = h(D_m^-1 A_m (M'' -
-//! O_m(T)); c_m)` with `h_j(x) = x_j + sum_k c_kj x_j^(2k+3)` (the optional odd
-//! polynomial, `order` terms per axis; none by default) and the optional temperature terms
+//! Calibrated vectors: `g = D_g^-1 A_g h_g(G' - O_g(T))`, `m = D_m^-1 A_m h_m(M'' -
+//! O_m(T))` with `h_j(u) = u_j + sum_k c_kj phi_k(u_j)` per raw axis (the optional
+//! non-linear terms of [`crate::terms`]; none by default; a ridge penalty row `rho c` per
+//! coefficient when [`Data::ridge`] is positive) and the optional temperature terms
 //! of the model crate's convention, `D = I + S1 t + S2 t^2`, `O(T) = O + O1 t + O2 t^2`
 //! (diagonal per axis; `t` the scaled temperature of the shot; none by default). Raw
 //! readings enter centred and scaled per sensor and temperatures centred and scaled (see
@@ -17,6 +18,7 @@
 
 use crate::ellipsoid::sym_from;
 use crate::frame::{coords_with_derivatives, partner_axes};
+use crate::terms::{Basis, TermsSpec};
 use model::{BodyAxis, SensorTemperature, TemperatureOrder};
 use nalgebra::{Matrix3, RowVector3, Vector3};
 
@@ -36,6 +38,9 @@ pub(crate) struct Data {
     /// Per shot its scaled temperature `(T - T0) / t_scale` (empty: all zero, no
     /// temperature terms).
     pub dt: Vec<f64>,
+    /// Ridge weight `rho` of the non-linear coefficients: one penalty row `rho c` each
+    /// (0: none).
+    pub ridge: f64,
 }
 
 impl Data {
@@ -81,7 +86,8 @@ pub(crate) enum DipParam {
 pub(crate) struct Layout {
     pub n_groups: usize,
     pub dip: DipParam,
-    pub order: usize,
+    /// The non-linear terms.
+    pub nl: TermsSpec,
     /// Temperature terms of each sensor (after the non-linear terms).
     pub temp: TemperatureOrder,
     pub axis: BodyAxis,
@@ -128,11 +134,11 @@ impl Layout {
         self.dip() + self.n_dip()
     }
     pub fn nlm(&self) -> usize {
-        self.nlg() + 3 * self.order
+        self.nlg() + self.nl.n_acc()
     }
     /// The accelerometer's temperature terms (`s1`, `o1`, then `s2`, `o2`).
     pub fn tg(&self) -> usize {
-        self.nlm() + 3 * self.order
+        self.nlm() + self.nl.n_mag()
     }
     /// The magnetometer's temperature terms.
     pub fn tm(&self) -> usize {
@@ -201,10 +207,13 @@ impl Layout {
         if self.dip_column() {
             v.push("dip".to_string());
         }
-        for s in ["g", "m"] {
-            for k in 0..self.order {
-                for c in xyz {
-                    v.push(format!("nl{s}{}_{c}", 2 * k + 3));
+        for (s, b) in [("g", self.nl.acc), ("m", self.nl.mag)] {
+            let Some(b) = b else { continue };
+            for k in 0..b.len() {
+                for (j, c) in xyz.iter().enumerate() {
+                    if self.nl.axes[j] {
+                        v.push(format!("nl{s}_{}_{k}_{c}", b.name()));
+                    }
                 }
             }
         }
@@ -221,20 +230,22 @@ impl Layout {
     }
 }
 
-/// The odd polynomial `h(x)` per axis and its diagonal derivative.
+/// The per-axis terms `h(u)` (solver units) and their diagonal derivative.
 #[inline]
-pub(crate) fn odd_poly(x: &Vector3<f64>, c: &[[f64; 3]]) -> (Vector3<f64>, Vector3<f64>) {
-    let mut y = *x;
+pub(crate) fn terms(
+    u: &Vector3<f64>,
+    b: Option<Basis>,
+    axes: &[bool; 3],
+    c: &[[f64; 3]],
+) -> (Vector3<f64>, Vector3<f64>) {
+    let mut y = *u;
     let mut d = Vector3::new(1.0, 1.0, 1.0);
-    for j in 0..3 {
-        let x2 = x[j] * x[j];
-        let mut pw = x[j] * x2; // x^3
-        let mut dpw = x2; // x^2
+    let Some(b) = b else { return (y, d) };
+    for j in (0..3).filter(|&j| axes[j]) {
         for (k, ck) in c.iter().enumerate() {
-            y[j] += ck[j] * pw;
-            d[j] += (2 * k + 3) as f64 * ck[j] * dpw;
-            pw *= x2;
-            dpw *= x2;
+            let (p, dp) = b.eval(k, u[j]);
+            y[j] += ck[j] * p;
+            d[j] += ck[j] * dp;
         }
     }
     (y, d)
@@ -297,9 +308,19 @@ impl Layout {
             DipParam::Estimated => x[self.dip()],
             DipParam::Known(d) => d,
         };
-        let read = |off: usize| -> Vec<[f64; 3]> {
-            (0..self.order)
-                .map(|k| [x[off + 3 * k], x[off + 3 * k + 1], x[off + 3 * k + 2]])
+        let nl = self.nl;
+        let na = nl.n_axes();
+        let read = |off: usize, b: Option<Basis>| -> Vec<[f64; 3]> {
+            (0..b.map_or(0, |b| b.len()))
+                .map(|k| {
+                    let mut c = [0.0; 3];
+                    for (j, cj) in c.iter_mut().enumerate() {
+                        if let Some(s) = nl.axis_slot(j) {
+                            *cj = x[off + na * k + s];
+                        }
+                    }
+                    c
+                })
                 .collect()
         };
         Params {
@@ -310,8 +331,8 @@ impl Layout {
             p,
             dp,
             dip,
-            cg: read(self.nlg()),
-            cm: read(self.nlm()),
+            cg: read(self.nlg(), nl.acc),
+            cm: read(self.nlm(), nl.mag),
             tg: SensorTemperature::unpack(self.temp, &x[self.tg()..self.tm()]),
             tm: SensorTemperature::unpack(self.temp, &x[self.tm()..self.grp()]),
         }
@@ -334,7 +355,8 @@ impl<'a> Joint<'a> {
         let m = (0..data.g.len())
             .filter(|&i| Some(i) != skip)
             .map(|i| if data.group[i].is_some() { 6 } else { 3 })
-            .sum();
+            .sum::<usize>()
+            + Self::n_penalty(data, &layout);
         Self {
             data,
             layout,
@@ -342,6 +364,11 @@ impl<'a> Joint<'a> {
             p0,
             m,
         }
+    }
+
+    /// Ridge penalty rows: one per non-linear coefficient when the ridge is on.
+    fn n_penalty(data: &Data, layout: &Layout) -> usize {
+        if data.ridge > 0.0 { layout.nl.n() } else { 0 }
     }
 
     /// Residuals and, when `jac` is given, the row-major Jacobian.
@@ -389,13 +416,13 @@ impl<'a> Joint<'a> {
             }
             let dt = self.data.dt(i);
             let ug = self.data.g[i] - pr.og - pr.tg.offset_change(dt);
+            let (hg, dhg) = terms(&ug, l.nl.acc, &l.nl.axes, &pr.cg);
             let dg = pr.tg.scale_factors(dt);
-            let xg = (pr.ag * ug).component_div(&dg);
-            let (g, dhg) = odd_poly(&xg, &pr.cg);
+            let g = (pr.ag * hg).component_div(&dg);
             let um = self.data.m[i] - pr.om - pr.tm.offset_change(dt);
+            let (hm, dhm) = terms(&um, l.nl.mag, &l.nl.axes, &pr.cm);
             let dm = pr.tm.scale_factors(dt);
-            let ym = (pr.am * um).component_div(&dm);
-            let (m, dhm) = odd_poly(&ym, &pr.cm);
+            let m = (pr.am * hm).component_div(&dm);
             let (gn, mn) = (g.norm(), m.norm());
             let (gh, mh) = (g / gn, m / mn);
             let c = gh.dot(&mh);
@@ -418,11 +445,13 @@ impl<'a> Joint<'a> {
             if let Some(jac) = jac.as_deref_mut() {
                 let ctx = Ctx {
                     ug: &ug,
-                    xg: &xg,
+                    hg: &hg,
+                    xg: &g,
                     dhg: &dhg,
                     dg: &dg,
                     um: &um,
-                    ym: &ym,
+                    hm: &hm,
+                    ym: &m,
                     dhm: &dhm,
                     dm: &dm,
                     dt,
@@ -549,20 +578,31 @@ impl<'a> Joint<'a> {
                 row += nr;
             }
         }
+        // Ridge penalty rows, after the data rows: `rho c` per non-linear coefficient.
+        let np = Self::n_penalty(self.data, l);
+        if np > 0 {
+            let rho = self.data.ridge;
+            let first = self.m - np;
+            for q in 0..np {
+                r[first + q] = rho * x[l.nlg() + q];
+                if let Some(j) = jac.as_deref_mut() {
+                    j[(first + q) * n + l.nlg() + q] = rho;
+                }
+            }
+        }
         (dip_mean, dirs)
     }
 
     /// Fill the sensor columns of one row from `d r / d g` and `d r / d m`.
     ///
-    /// With `x = D^-1 A u`, `u = v - O - O1 t - O2 t^2` and `q = d r / d x`: `d r / d A_ab
-    /// = (q_a / d_a) u_b`, `d r / d O = -(q ./ d)^T A` (times `t`, `t^2` for `O1`, `O2`),
-    /// `d r / d s1_a = -(q_a / d_a) x_a t` (times `t^2` for `s2`).
+    /// With `x = D^-1 A h(u)`, `u = v - O - O1 t - O2 t^2` and `q = d r / d x`, `p = (q ./
+    /// d)^T A`: `d r / d A_ab = (q_a / d_a) h_b`, `d r / d O = -p .* h'(u)` (times `t`,
+    /// `t^2` for `O1`, `O2`), `d r / d s1_a = -(q_a / d_a) x_a t` (times `t^2` for `s2`),
+    /// `d r / d c_kj = p_j phi_k(u_j)`.
     fn fill(&self, row: &mut [f64], drg: &RowVector3<f64>, drm: &RowVector3<f64>, c: &Ctx<'_>) {
         let l = &self.layout;
-        let q = drg
-            .component_mul(&c.dhg.transpose())
-            .component_div(&c.dg.transpose());
-        let u = c.ug;
+        let q = drg.component_div(&c.dg.transpose());
+        let u = c.hg;
         if l.full {
             for a in 0..3 {
                 for b in 0..3 {
@@ -577,18 +617,18 @@ impl<'a> Joint<'a> {
             row[4] = q[0] * u[2] + q[2] * u[0];
             row[5] = q[1] * u[2] + q[2] * u[1];
         }
-        let dog = -(q * c.pr.ag);
+        let pg = q * c.pr.ag;
+        let dog = -pg.component_mul(&c.dhg.transpose());
         row[l.og()..l.og() + 3].copy_from_slice(dog.as_slice());
-        let qm = drm
-            .component_mul(&c.dhm.transpose())
-            .component_div(&c.dm.transpose());
+        let qm = drm.component_div(&c.dm.transpose());
         let am = l.am();
         for a in 0..3 {
             for b in 0..3 {
-                row[am + 3 * a + b] = qm[a] * c.um[b];
+                row[am + 3 * a + b] = qm[a] * c.hm[b];
             }
         }
-        let dom = -(qm * c.pr.am);
+        let pm = qm * c.pr.am;
+        let dom = -pm.component_mul(&c.dhm.transpose());
         row[l.om()..l.om() + 3].copy_from_slice(dom.as_slice());
         if l.temp.is_some() {
             let t = c.dt;
@@ -605,12 +645,14 @@ impl<'a> Joint<'a> {
                 }
             }
         }
-        for k in 0..l.order {
+        let na = l.nl.n_axes();
+        for (off, b, p, u) in [(l.nlg(), l.nl.acc, &pg, c.ug), (l.nlm(), l.nl.mag, &pm, c.um)] {
+            let Some(b) = b else { continue };
             for j in 0..3 {
-                let pg = c.xg[j].powi(2 * k as i32 + 3);
-                let pm = c.ym[j].powi(2 * k as i32 + 3);
-                row[l.nlg() + 3 * k + j] = drg[j] * pg;
-                row[l.nlm() + 3 * k + j] = drm[j] * pm;
+                let Some(s) = l.nl.axis_slot(j) else { continue };
+                for k in 0..b.len() {
+                    row[off + na * k + s] = p[j] * b.eval(k, u[j]).0;
+                }
             }
         }
     }
@@ -618,10 +660,12 @@ impl<'a> Joint<'a> {
 
 struct Ctx<'a> {
     ug: &'a Vector3<f64>,
+    hg: &'a Vector3<f64>,
     xg: &'a Vector3<f64>,
     dhg: &'a Vector3<f64>,
     dg: &'a Vector3<f64>,
     um: &'a Vector3<f64>,
+    hm: &'a Vector3<f64>,
     ym: &'a Vector3<f64>,
     dhm: &'a Vector3<f64>,
     dm: &'a Vector3<f64>,
@@ -701,10 +745,24 @@ mod tests {
                 weights: weights(0.9),
                 // Scaled temperatures: order one, as the calibration makes them.
                 dt: (0..n).map(|_| r.random_range(-1.5..1.5)).collect(),
+                ridge: if seed % 2 == 0 { 0.0 } else { 0.3 },
             },
             x,
             p0,
         )
+    }
+
+    /// Non-linear specs of the Jacobian test: none, and each basis on one or both sensors.
+    fn spec(i: usize, axis: BodyAxis) -> TermsSpec {
+        let axes = crate::terms::across_axes(axis);
+        let (acc, mag) = match i {
+            0 => (None, None),
+            1 => (Some(Basis::Odd { order: 1 }), Some(Basis::Odd { order: 1 })),
+            2 => (Some(Basis::Odd { order: 2 }), Some(Basis::Odd { order: 2 })),
+            3 => (None, Some(Basis::Gaussian { centres: 3 })),
+            _ => (Some(Basis::Quadratic), Some(Basis::Gaussian { centres: 5 })),
+        };
+        TermsSpec { acc, mag, axes }
     }
 
     proptest! {
@@ -716,7 +774,7 @@ mod tests {
         fn jacobian_matches_central_differences(
             seed in 0u64..1_000_000,
             full in any::<bool>(),
-            order in 0usize..3,
+            order in 0usize..5,
             estimated in any::<bool>(),
             axis in 0usize..3,
             skip in proptest::option::of(0usize..14),
@@ -727,7 +785,7 @@ mod tests {
                 eliminate,
                 n_groups: 2,
                 dip: if estimated { DipParam::Estimated } else { DipParam::Known(0.9) },
-                order,
+                nl: spec(order, BodyAxis::ALL[axis]),
                 temp: TemperatureOrder::ALL[temp],
                 axis: BodyAxis::ALL[axis],
                 full,
@@ -765,7 +823,7 @@ mod tests {
                     eliminate: false,
                     n_groups: 3,
                     dip: DipParam::Estimated,
-                    order,
+                    nl: spec(order, BodyAxis::Y),
                     temp,
                     axis: BodyAxis::Y,
                     full,

@@ -8,15 +8,20 @@ pub mod error;
 mod evaluate;
 pub mod frame;
 mod joint;
+pub mod select;
+pub mod terms;
 
 pub use calibration::{
     FieldCalibration, GroupDirection, MIN_FIELD_ANGLE_DEG, NonLinear, Options, SolveSummary, Stage,
     Start, calibrate, calibrate_ungrouped, refine_from,
 };
 pub use error::{Error, Result};
-pub use evaluate::{
-    Evaluation, GroupSpread, LooReport, LooShot, NL_MIN_GAIN, OrderScore, evaluate, loo, loo_of,
+pub use evaluate::{Evaluation, GroupSpread, LooReport, LooShot, evaluate, loo, loo_of};
+pub use select::{
+    CandidateScore, NestedFold, NestedLoo, SelectionReport, calibrate_candidate, held_out_error,
+    nested_loo, noise_sigma, one_step_loo, select,
 };
+pub use terms::{Basis, Candidate, Family, SensorTerms, TermsSpec};
 pub use frame::{Pointing, World};
 
 /// The joint problem's Jacobian at a solution, with named columns, for an identifiability

@@ -1,0 +1,357 @@
+//! Honest choice of the non-linear terms: every choice made from the shots of the
+//! calibration itself, and the nested leave-one-out that scores the whole procedure.
+//!
+//! [`select`] (what `NonLinear::Auto` runs) on a set of shots:
+//! 1. the linear joint fit, and from its residuals the per-component noise `sigma` of a
+//!    unit field;
+//! 2. every candidate of [`crate::terms::candidates`] fitted from the linear solution, with
+//!    one ridge row `(sigma / tau) c` per coefficient;
+//! 3. each candidate scored by the leave-one-out of ITS OWN shots, each held-out shot's
+//!    refit replaced by one Gauss-Newton step from the candidate's solution on the shots
+//!    without it ([`one_step_loo`]);
+//! 4. the one-standard-error rule: the best score plus its standard error is the bar, and
+//!    the simplest candidate under it wins (the linear model first, then fewer
+//!    coefficients, then the stronger shrinkage).
+//!
+//! [`nested_loo`] is the leave-one-out of that whole procedure: for each grouped shot, the
+//! selection runs on the other shots only, and the shot is scored with what it chose.
+
+use crate::calibration::{
+    FieldCalibration, NonLinear, Options, Prepared, Stage, assemble, build, calibrate_prepared,
+    prepare, write_back,
+};
+use crate::error::{Error, Result};
+use crate::joint::{Joint, Layout};
+use crate::terms::{Candidate, TermsSpec, candidates};
+use model::{BodyAxis, Shot};
+use nalgebra::{DMatrix, DVector, Vector3};
+use serde::Serialize;
+
+/// One candidate's score in a selection.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CandidateScore {
+    /// The candidate.
+    pub candidate: Candidate,
+    /// Its leave-one-out accuracy on the selection's shots (one-step refits), degrees;
+    /// `NaN` when its fit failed.
+    pub loo_deg: f64,
+    /// The standard error of that mean, degrees.
+    pub se_deg: f64,
+    /// Why its fit failed, when it did.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failed: Option<String>,
+}
+
+/// How [`select`] chose.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SelectionReport {
+    /// The candidate chosen.
+    pub chosen: Candidate,
+    /// The per-component noise of a unit field estimated from the linear fit (sets the
+    /// ridge rows `sigma / tau`).
+    pub sigma: f64,
+    /// The best score.
+    pub best_deg: f64,
+    /// The bar of the one-standard-error rule: the best score plus its standard error.
+    pub bar_deg: f64,
+    /// Every candidate, in order of simplicity.
+    pub scores: Vec<CandidateScore>,
+}
+
+/// The per-component noise of a unit field from a joint fit's residuals: `sqrt(2 cost /
+/// dof)`, `dof` the rows less every parameter (the eliminated dip and group directions
+/// too). `None` before the joint stage.
+pub fn noise_sigma(cal: &FieldCalibration) -> Option<f64> {
+    let s = cal.solve.as_ref()?;
+    let dof = s
+        .rows
+        .saturating_sub(s.params + 1 + 2 * cal.groups.len())
+        .max(1);
+    Some((2.0 * s.cost / dof as f64).sqrt())
+}
+
+/// The angle between shot `i`'s pointing direction and the mean direction of the other
+/// shots of its group, both with `cal`, degrees: the leave-one-out statistic of shot `i`
+/// when `cal` was fitted without it. Errors: shot `i` is free or out of range, or its group
+/// has no other shot.
+pub fn held_out_error(cal: &FieldCalibration, shots: &[Shot], i: usize) -> Result<f64> {
+    let Some(k) = shots.get(i).and_then(|s| s.group) else {
+        return Err(Error::NotGrouped {
+            index: i,
+            shots: shots.len(),
+        });
+    };
+    let s = &shots[i];
+    let wi = cal.direction_of(&s.g, &s.m, s.temp_c, i)?;
+    let mut rest = Vector3::zeros();
+    let mut n = 0;
+    for (j, sj) in shots.iter().enumerate() {
+        if j != i && sj.group == Some(k) {
+            rest += cal.direction_of(&sj.g, &sj.m, sj.temp_c, j)?;
+            n += 1;
+        }
+    }
+    if n == 0 {
+        return Err(Error::SmallGroup {
+            group: k,
+            found: 1,
+        });
+    }
+    Ok(crate::frame::angle(&wi, &rest).to_degrees())
+}
+
+/// The joint-stage options of a fit of one fixed model.
+fn fixed(opts: &Options) -> Options {
+    Options {
+        stage: Stage::Joint,
+        nonlinear: NonLinear::Off,
+        ..opts.clone()
+    }
+}
+
+/// Fit `cand` on prepared shots from the linear fit `lin` (its noise `sigma`).
+fn fit_candidate(
+    prep: &Prepared,
+    axis: BodyAxis,
+    opts: &Options,
+    lin: &FieldCalibration,
+    sigma: f64,
+    cand: &Candidate,
+) -> Result<FieldCalibration> {
+    if cand.is_linear() {
+        return Ok(lin.clone());
+    }
+    if !(cand.tau.is_finite() && cand.tau > 0.0)
+        || [cand.spec.acc, cand.spec.mag]
+            .iter()
+            .flatten()
+            .any(|b| !b.valid())
+    {
+        return Err(Error::Candidate(cand.to_string()));
+    }
+    // A noiseless fit still shrinks: sigma floored at 1e-6 of the field.
+    let ridge = sigma.max(1e-6) / cand.tau;
+    let mut cal = build(prep, axis, &fixed(opts), cand.spec, ridge, &lin.start())?;
+    cal.candidate = *cand;
+    Ok(cal)
+}
+
+/// Calibrate with one fixed candidate: the linear joint fit, then (for a non-linear
+/// candidate) the candidate's terms fitted from it with their ridge rows.
+pub fn calibrate_candidate(
+    shots: &[Shot],
+    axis: BodyAxis,
+    opts: &Options,
+    cand: &Candidate,
+) -> Result<FieldCalibration> {
+    let o = fixed(opts);
+    o.check()?;
+    let prep = prepare(shots, true)?;
+    let lin = calibrate_prepared(&prep, axis, &o, TermsSpec::NONE)?;
+    let sigma = noise_sigma(&lin).unwrap_or(0.0);
+    fit_candidate(&prep, axis, &o, &lin, sigma, cand)
+}
+
+/// Leave-one-out errors of a joint calibration on its own shots, each refit replaced by
+/// one Gauss-Newton step: for grouped shot `i`, the residuals and Jacobian of the problem
+/// without `i` at `cal`'s solution, the step `-J^+ r`, and [`held_out_error`] with the
+/// stepped calibration. From a solution that already fits the other 23 shots closely the
+/// step is the first, and by far the largest, iteration of the refit. One error per
+/// grouped shot, in input order.
+pub fn one_step_loo(cal: &FieldCalibration, shots: &[Shot], axis: BodyAxis) -> Result<Vec<f64>> {
+    let inner = &cal.inner;
+    if cal.stage != Stage::Joint || inner.data.g.len() != shots.len() {
+        return Err(Error::NotJoint);
+    }
+    let l = inner.layout;
+    let le = Layout {
+        eliminate: true,
+        ..l
+    };
+    let x0 = le.reduce(&inner.x);
+    let counts: Vec<usize> = cal.groups.iter().map(|g| g.shots).collect();
+    let mut out = Vec::new();
+    for (i, s) in shots.iter().enumerate() {
+        if s.group.is_none() {
+            continue;
+        }
+        let prob = Joint::new(&inner.data, le, Some(i), Vector3::z());
+        let (m, n) = trr::Problem::dims(&prob);
+        let mut r = vec![0.0; m];
+        let mut jac = vec![0.0; m * n];
+        prob.eval(&x0, &mut r, Some(&mut jac));
+        let step = gauss_newton_step(DMatrix::from_row_slice(m, n, &jac), DVector::from_vec(r))
+            .ok_or(Error::SingularCalibration {
+                sensor: "joint problem (one-step leave-one-out)",
+            })?;
+        let x1: Vec<f64> = x0.iter().zip(step.iter()).map(|(a, d)| a + d).collect();
+        let (dip, groups) = prob.profile(&x1);
+        let mut inn = inner.clone();
+        write_back(&mut inn.x, l, &x1, dip, &groups);
+        let ci = assemble(inn, axis, Stage::Joint, None, &counts)?;
+        out.push(held_out_error(&ci, shots, i)?);
+    }
+    Ok(out)
+}
+
+/// `-J^+ r` by a QR factorisation (full column rank), or an SVD when `R` is singular.
+fn gauss_newton_step(j: DMatrix<f64>, r: DVector<f64>) -> Option<DVector<f64>> {
+    if j.iter().chain(r.iter()).any(|v| !v.is_finite()) {
+        return None;
+    }
+    let qr = j.clone().qr();
+    let qtr = qr.q().transpose() * &r;
+    let rr = qr.r();
+    let tiny = rr.diagonal().iter().map(|d| d.abs()).fold(0.0, f64::max) * 1e-12;
+    if rr.diagonal().iter().all(|d| d.abs() > tiny)
+        && let Some(x) = rr.solve_upper_triangular(&qtr)
+    {
+        return Some(-x);
+    }
+    j.svd(true, true).solve(&r, 1e-12).ok().map(|x| -x)
+}
+
+/// The mean and its standard error of a list of errors.
+fn mean_se(e: &[f64]) -> (f64, f64) {
+    let n = e.len() as f64;
+    let mean = e.iter().sum::<f64>() / n;
+    let var = e.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+    (mean, (var / n).sqrt())
+}
+
+/// Choose the non-linear terms from `shots` alone (see the module) and return the chosen
+/// calibration, with the account in [`FieldCalibration::selection`]. The candidates are
+/// those of `opts.families` with odd orders up to `max_order` of `opts.nonlinear` (2 when
+/// it is not `Auto`); the linear model is always one.
+pub fn select(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<FieldCalibration> {
+    let o = fixed(opts);
+    o.check()?;
+    let max_order = match opts.nonlinear {
+        NonLinear::Auto { max_order } => max_order,
+        _ => 2,
+    };
+    if max_order > 2 {
+        return Err(Error::NonLinearOrder(max_order));
+    }
+    let prep = prepare(shots, true)?;
+    let lin = calibrate_prepared(&prep, axis, &o, TermsSpec::NONE)?;
+    let sigma = noise_sigma(&lin).unwrap_or(0.0);
+    let cands = candidates(&opts.families, max_order, axis);
+    let mut fits: Vec<Option<FieldCalibration>> = Vec::with_capacity(cands.len());
+    let mut scores = Vec::with_capacity(cands.len());
+    let mut errors: Vec<Vec<f64>> = Vec::with_capacity(cands.len());
+    for c in &cands {
+        let res = fit_candidate(&prep, axis, &o, &lin, sigma, c)
+            .and_then(|cal| one_step_loo(&cal, shots, axis).map(|e| (cal, e)));
+        match res {
+            Ok((cal, e)) => {
+                let (mean, se) = mean_se(&e);
+                scores.push(CandidateScore {
+                    candidate: *c,
+                    loo_deg: mean,
+                    se_deg: se,
+                    failed: None,
+                });
+                errors.push(e);
+                fits.push(Some(cal));
+            }
+            // The linear model must fit; a candidate that fails is out of the running.
+            Err(e) if c.is_linear() => return Err(e),
+            Err(e) => {
+                scores.push(CandidateScore {
+                    candidate: *c,
+                    loo_deg: f64::NAN,
+                    se_deg: f64::NAN,
+                    failed: Some(e.to_string()),
+                });
+                errors.push(Vec::new());
+                fits.push(None);
+            }
+        }
+    }
+    // The best finite score and the one-standard-error bar.
+    let (ib, best) = scores
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.loo_deg.is_finite())
+        .min_by(|a, b| a.1.loo_deg.total_cmp(&b.1.loo_deg))
+        .map(|(i, s)| (i, s.clone()))
+        .ok_or(Error::NotJoint)?;
+    let bar = best.loo_deg + best.se_deg;
+    let chosen = scores
+        .iter()
+        .position(|s| s.loo_deg <= bar)
+        .unwrap_or(ib);
+    let mut cal = fits[chosen].take().ok_or(Error::NotJoint)?;
+    cal.candidate = cands[chosen];
+    cal.selection = Some(SelectionReport {
+        chosen: cands[chosen],
+        sigma,
+        best_deg: best.loo_deg,
+        bar_deg: bar,
+        scores,
+    });
+    Ok(cal)
+}
+
+/// One outer fold of [`nested_loo`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NestedFold {
+    /// The held-out shot's index.
+    pub index: usize,
+    /// Its group id.
+    pub group: u32,
+    /// [`held_out_error`] with the calibration chosen and fitted without it, degrees.
+    pub error_deg: f64,
+    /// What the fold's selection chose.
+    pub chosen: Candidate,
+}
+
+/// The leave-one-out of a whole calibration procedure, selection included.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NestedLoo {
+    /// One fold per grouped shot, in input order.
+    pub per_fold: Vec<NestedFold>,
+    /// Mean error, degrees: the accuracy.
+    pub mean_deg: f64,
+    /// Root mean square error, degrees.
+    pub rms_deg: f64,
+    /// Largest error, degrees.
+    pub max_deg: f64,
+    /// Folds whose selection chose non-linear terms.
+    pub nonlinear_folds: usize,
+}
+
+/// Leave-one-out of [`crate::calibrate`] with `opts` (selection included when
+/// `opts.nonlinear` is `Auto`): for each grouped shot, the calibration of the other shots
+/// from scratch, and [`held_out_error`] of the shot with it. The same as an explicit loop
+/// that calls `calibrate` on each fold's training shots.
+pub fn nested_loo(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<NestedLoo> {
+    opts.check()?;
+    prepare(shots, true)?;
+    let mut per_fold = Vec::new();
+    for (i, s) in shots.iter().enumerate() {
+        let Some(group) = s.group else { continue };
+        let train: Vec<Shot> = shots
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .map(|(_, s)| *s)
+            .collect();
+        let cal = crate::calibrate(&train, axis, opts)?;
+        per_fold.push(NestedFold {
+            index: i,
+            group,
+            error_deg: held_out_error(&cal, shots, i)?,
+            chosen: cal.candidate,
+        });
+    }
+    let n = per_fold.len().max(1) as f64;
+    Ok(NestedLoo {
+        mean_deg: per_fold.iter().map(|f| f.error_deg).sum::<f64>() / n,
+        rms_deg: (per_fold.iter().map(|f| f.error_deg.powi(2)).sum::<f64>() / n).sqrt(),
+        max_deg: per_fold.iter().fold(0.0_f64, |a, f| a.max(f.error_deg)),
+        nonlinear_folds: per_fold.iter().filter(|f| !f.chosen.is_linear()).count(),
+        per_fold,
+    })
+}
