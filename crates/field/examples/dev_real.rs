@@ -1,4 +1,4 @@
-use field::{Family, NonLinear, Options, loo, nested_loo};
+use field::{SensorNoise, Family, NonLinear, Options, loo, nested_loo};
 use model::{BodyAxis, Shot};
 use nalgebra::Vector3;
 
@@ -27,15 +27,17 @@ fn main() {
         ("quad", vec![Family::Quadratic]),
     ];
     let mut sums = vec![0.0; 2 + fams.len()];
+    let est = std::env::var("EST").is_ok();
+    let mut base = if est { Options::default().sensor_noise(SensorNoise::Estimated) } else { Options::default() }; if std::env::var("ROB").is_ok() { base = base.loss(field::FitLoss::Cauchy); }
     for d in ["ab", "bh", "ee", "hj", "hj2", "BB", "FG"] {
         let s = read(&format!("data/real_shots/{d}.csv"));
-        let lin = loo(&s, BodyAxis::Y, &Options::default()).unwrap().accuracy_deg;
-        let linx = nested_loo(&s, BodyAxis::Y, &Options::default()).unwrap().mean_deg;
+        let lin = loo(&s, BodyAxis::Y, &base).unwrap().accuracy_deg;
+        let linx = nested_loo(&s, BodyAxis::Y, &base).unwrap().mean_deg;
         print!("{d:4} lin {lin:.3} linx {linx:.3}");
         sums[0] += lin;
         sums[1] += linx;
         for (k, (name, f)) in fams.iter().enumerate() {
-            let o = Options::default()
+            let o = base.clone()
                 .nonlinear(NonLinear::Auto { max_order: 2 })
                 .families(f);
             let t = std::time::Instant::now();

@@ -78,6 +78,22 @@ pub struct Options {
     pub t0_c: Option<f64>,
     /// The candidate families of [`NonLinear::Auto`] (default all three).
     pub families: Vec<Family>,
+    /// The noise of the sensors in the residual weights (default `Equal`).
+    pub sensor_noise: SensorNoise,
+    /// The loss of the joint refinement (default least squares).
+    pub loss: FitLoss,
+}
+
+/// The sensors' noise the joint refinement's weights assume.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SensorNoise {
+    /// Equal noise on both unit fields.
+    #[default]
+    Equal,
+    /// Their ratio estimated from the magnitude residuals of a first fit, then the fit
+    /// again with the weights of that ratio.
+    Estimated,
 }
 
 impl Default for Options {
@@ -94,6 +110,8 @@ impl Default for Options {
             temperature: TemperatureOrder::None,
             t0_c: None,
             families: Family::ALL.to_vec(),
+            sensor_noise: SensorNoise::Equal,
+            loss: FitLoss::LeastSquares,
         }
     }
 }
@@ -122,6 +140,16 @@ impl Options {
     /// Set the reference temperature T0, degC (`None`: the mean of the shots').
     pub fn t0_c(mut self, t0: Option<f64>) -> Self {
         self.t0_c = t0;
+        self
+    }
+    /// Set the sensors' noise of the weights.
+    pub fn sensor_noise(mut self, n: SensorNoise) -> Self {
+        self.sensor_noise = n;
+        self
+    }
+    /// Set the loss of the joint refinement.
+    pub fn loss(mut self, l: FitLoss) -> Self {
+        self.loss = l;
         self
     }
     /// Set the candidate families of [`NonLinear::Auto`].
@@ -202,6 +230,41 @@ pub(crate) struct Inner {
     /// solver's temperature); `(0, 1)` without temperature terms.
     pub temp_norm: (f64, f64),
     pub group_ids: Vec<u32>,
+    /// The base this fit was made on (weights' noise ratio, loss scale, noise estimate).
+    pub base: Base,
+}
+
+/// What a fit's linear base settled, kept so that fits built on it (the non-linear
+/// candidates, leave-one-out refits) minimise the same kind of objective.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Base {
+    /// The magnetometer's noise over the accelerometer's in the weights.
+    pub rho: f64,
+    /// The Cauchy loss scale in weighted residual units (0: least squares).
+    pub loss_scale: f64,
+    /// The per-component noise of a unit field of the least-squares fit, `sqrt(2 cost /
+    /// dof)` (0 before the joint stage).
+    pub sigma: f64,
+}
+
+/// The Cauchy loss scale in units of the noise: 2.385, the constant of 95 % asymptotic
+/// efficiency at Gaussian noise (Holland and Welsch 1977).
+pub const CAUCHY_C: f64 = 2.385;
+
+/// The loss of the joint refinement.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FitLoss {
+    /// Least squares.
+    #[default]
+    LeastSquares,
+    /// A Cauchy loss `ln(1 + (r / f)^2)` per residual, `f` = [`CAUCHY_C`] times the noise
+    /// of the least-squares fit: a shot far off its group weighs less.
+    Cauchy,
+    /// With [`NonLinear::Auto`]: least squares or Cauchy, chosen from the shots by the
+    /// same rule as the terms (least squares is the simpler); a fixed model fits least
+    /// squares.
+    Auto,
 }
 
 /// A calibrated device: both sensors in one body frame (the accelerometer's), the pointing
@@ -434,7 +497,7 @@ pub(crate) fn calibrate_prepared(
         pointing_axis: p,
         dip_deg: dip.to_degrees(),
     };
-    build(prep, axis, opts, nl, 0.0, &start)
+    build(prep, axis, opts, nl, 0.0, &start, None)
 }
 
 /// A starting point of the joint refinement, in raw units. Unlike
@@ -455,6 +518,26 @@ pub struct Start {
 }
 
 impl FieldCalibration {
+    /// The magnetometer's noise over the accelerometer's in this fit's weights (1 unless
+    /// [`SensorNoise::Estimated`]).
+    pub fn noise_ratio(&self) -> f64 {
+        self.inner.base.rho
+    }
+
+    /// The loss this fit minimised.
+    pub fn loss(&self) -> FitLoss {
+        if self.inner.data.loss_scale > 0.0 {
+            FitLoss::Cauchy
+        } else {
+            FitLoss::LeastSquares
+        }
+    }
+
+    /// The base of this fit (for fits built on it).
+    pub(crate) fn base(&self) -> Base {
+        self.inner.base
+    }
+
     /// This calibration as a start for [`refine_from`].
     pub fn start(&self) -> Start {
         Start {
@@ -484,7 +567,7 @@ pub fn refine_from(
     };
     opts.check()?;
     let prep = prepare(shots, true)?;
-    build(&prep, axis, &opts, odd_spec(order, axis), 0.0, start)
+    build(&prep, axis, &opts, odd_spec(order, axis), 0.0, start, None)
 }
 
 /// Set up the joint problem at `start` (gauge-fixed: the body frame is turned so that
@@ -496,6 +579,7 @@ pub(crate) fn build(
     nl: TermsSpec,
     ridge: f64,
     start: &Start,
+    base: Option<Base>,
 ) -> Result<FieldCalibration> {
     let known = opts.dip_deg.map(f64::to_radians);
     let dip = known.unwrap_or(start.dip_deg.to_radians());
@@ -539,12 +623,13 @@ pub(crate) fn build(
         group: prep.group.clone(),
         basis,
         weights: if opts.unweighted {
-            [1.0; 3]
+            [1.0; 4]
         } else {
-            crate::joint::weights(dip)
+            crate::joint::weights(dip, base.map_or(1.0, |b| b.rho))
         },
         dt,
         ridge,
+        loss_scale: base.map_or(0.0, |b| b.loss_scale),
     };
     let layout = Layout {
         n_groups,
@@ -575,13 +660,55 @@ pub(crate) fn build(
         norm: [(og, sg), (om, sm)],
         temp_norm,
         group_ids: prep.group_ids.clone(),
+        base: base.unwrap_or(Base {
+            rho: 1.0,
+            loss_scale: 0.0,
+            sigma: 0.0,
+        }),
     };
-    let solve = if opts.stage == Stage::Joint {
+    let mut solve = if opts.stage == Stage::Joint {
         Some(refine(&mut inner, None, opts)?)
     } else {
         None
     };
+    if base.is_none()
+        && let Some(s) = &solve
+    {
+        inner.base.sigma = sigma_of(s, n_groups);
+        if opts.sensor_noise == SensorNoise::Estimated && !opts.unweighted {
+            // The noise ratio of the sensors from the magnitude residuals of the first
+            // fit, then the fit again with the weights of that ratio (from its solution).
+            let le = Layout {
+                eliminate: true,
+                ..inner.layout
+            };
+            let prob = Joint::new(&inner.data, le, None, Vector3::z());
+            let (rg, rm) = prob.magnitude_rms(&le.reduce(&inner.x));
+            if rg > 0.0 && rm > 0.0 {
+                let rho = (rm / rg).clamp(0.1, 10.0);
+                inner.data.weights = crate::joint::weights(dip, rho);
+                inner.base.rho = rho;
+                let s = refine(&mut inner, None, opts)?;
+                inner.base.sigma = sigma_of(&s, n_groups);
+                solve = Some(s);
+            }
+        }
+        if opts.loss == FitLoss::Cauchy {
+            // From the least-squares solution, the robust fit at its noise.
+            let f = CAUCHY_C * inner.base.sigma.max(1e-9);
+            inner.data.loss_scale = f;
+            inner.base.loss_scale = f;
+            solve = Some(refine(&mut inner, None, opts)?);
+        }
+    }
     assemble(inner, axis, opts.stage, solve, &prep.counts)
+}
+
+/// `sqrt(2 cost / dof)` of a least-squares joint solve, `dof` the rows less every
+/// parameter (the eliminated dip and group directions too).
+fn sigma_of(s: &SolveSummary, n_groups: usize) -> f64 {
+    let dof = s.rows.saturating_sub(s.params + 1 + 2 * n_groups).max(1);
+    (2.0 * s.cost / dof as f64).sqrt()
 }
 
 /// Run the joint refinement from `inner.x` (leaving out shot `skip`), updating `inner.x`.
@@ -596,9 +723,12 @@ pub(crate) fn refine(
         ..l
     };
     let mut prob = Joint::new(&inner.data, le, skip, Vector3::z());
-    let o = trr::Options::default()
+    let mut o = trr::Options::default()
         .tol(opts.tol)
         .max_nfev(opts.max_nfev);
+    if inner.data.loss_scale > 0.0 {
+        o = o.loss(trr::Loss::Cauchy).f_scale(inner.data.loss_scale);
+    }
     let rep = trr::least_squares(&mut prob, &le.reduce(&inner.x), None, &o).map_err(|e| {
         Error::Solver {
             stage: "joint refinement",

@@ -33,14 +33,17 @@ pub(crate) struct Data {
     pub group: Vec<Option<usize>>,
     /// Per group: starting direction `d0` and the basis `t1`, `t2` across it (world frame).
     pub basis: Vec<[Vector3<f64>; 3]>,
-    /// Weights of the magnitude, dip and direction residuals (see [`weights`]).
-    pub weights: [f64; 3],
+    /// Weights of the `|g|`, `|m|`, dip and direction residuals (see [`weights`]).
+    pub weights: [f64; 4],
     /// Per shot its scaled temperature `(T - T0) / t_scale` (empty: all zero, no
     /// temperature terms).
     pub dt: Vec<f64>,
     /// Ridge weight `rho` of the non-linear coefficients: one penalty row `rho c` each
     /// (0: none).
     pub ridge: f64,
+    /// Scale of the Cauchy loss of the joint refinement, in weighted residual units (0:
+    /// least squares).
+    pub loss_scale: f64,
 }
 
 impl Data {
@@ -62,13 +65,20 @@ impl Data {
 ///
 /// These make the joint fit a maximum-likelihood one to first order for noise of equal size
 /// on both (unit) fields, and keep a device at a high dip from fitting its heading noise.
-pub(crate) fn weights(dip: f64) -> [f64; 3] {
+///
+/// With the magnetometer's noise `rho` times the accelerometer's (`rho = 1` above), in
+/// units of the accelerometer's: `|m| - 1` has `s = rho`, the dip `s = cos(dip) sqrt(1 +
+/// rho^2)` and a direction component `s = sqrt((1 + rho^2 / cos(dip)^2) / 2)`. Returns the
+/// weights of `|g|`, `|m|`, the dip and a direction component.
+pub(crate) fn weights(dip: f64, rho: f64) -> [f64; 4] {
     // Floor cos(dip) at cos(85 deg): beyond it the fit is refused anyway.
     let c = dip.cos().abs().max(0.087);
+    let r2 = rho * rho;
     [
         1.0,
-        1.0 / (2.0_f64.sqrt() * c),
-        1.0 / ((1.0 + 1.0 / (c * c)) / 2.0).sqrt(),
+        1.0 / rho,
+        1.0 / (c * (1.0 + r2).sqrt()),
+        1.0 / ((1.0 + r2 / (c * c)) / 2.0).sqrt(),
     ]
 }
 
@@ -366,6 +376,25 @@ impl<'a> Joint<'a> {
         }
     }
 
+    /// The rms of the unweighted `|g| - 1` and `|m| - 1` residuals at `x`.
+    pub fn magnitude_rms(&self, x: &[f64]) -> (f64, f64) {
+        let mut r = vec![0.0; self.m];
+        self.eval(x, &mut r, None);
+        let [wg, wm, _, _] = self.data.weights;
+        let (mut sg, mut sm, mut n, mut row) = (0.0, 0.0, 0usize, 0);
+        for i in 0..self.data.g.len() {
+            if Some(i) == self.skip {
+                continue;
+            }
+            sg += (r[row] / wg).powi(2);
+            sm += (r[row + 1] / wm).powi(2);
+            n += 1;
+            row += if self.data.group[i].is_some() { 6 } else { 3 };
+        }
+        let n = n.max(1) as f64;
+        ((sg / n).sqrt(), (sm / n).sqrt())
+    }
+
     /// Ridge penalty rows: one per non-linear coefficient when the ridge is on.
     fn n_penalty(data: &Data, layout: &Layout) -> usize {
         if data.ridge > 0.0 { layout.nl.n() } else { 0 }
@@ -558,8 +587,8 @@ impl<'a> Joint<'a> {
             dirs.push(d);
         }
         // Weights, last (the group directions do not depend on them).
-        let [wm, wdip, wdir] = self.data.weights;
-        if [wm, wdip, wdir] != [1.0; 3] {
+        let [wg, wm, wdip, wdir] = self.data.weights;
+        if [wg, wm, wdip, wdir] != [1.0; 4] {
             let mut row = 0;
             for i in 0..self.data.g.len() {
                 if Some(i) == self.skip {
@@ -567,7 +596,7 @@ impl<'a> Joint<'a> {
                 }
                 let nr = if self.data.group[i].is_some() { 6 } else { 3 };
                 for q in 0..nr {
-                    let w = [wm, wm, wdip, wdir, wdir, wdir][q];
+                    let w = [wg, wm, wdip, wdir, wdir, wdir][q];
                     r[row + q] *= w;
                     if let Some(j) = jac.as_deref_mut() {
                         for v in &mut j[(row + q) * n..(row + q + 1) * n] {
@@ -742,10 +771,11 @@ mod tests {
                 m,
                 group,
                 basis,
-                weights: weights(0.9),
+                weights: weights(0.9, 1.3),
                 // Scaled temperatures: order one, as the calibration makes them.
                 dt: (0..n).map(|_| r.random_range(-1.5..1.5)).collect(),
                 ridge: if seed % 2 == 0 { 0.0 } else { 0.3 },
+                loss_scale: 0.0,
             },
             x,
             p0,

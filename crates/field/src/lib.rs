@@ -12,7 +12,8 @@ pub mod select;
 pub mod terms;
 
 pub use calibration::{
-    FieldCalibration, GroupDirection, MIN_FIELD_ANGLE_DEG, NonLinear, Options, SolveSummary, Stage,
+    CAUCHY_C, FieldCalibration, FitLoss, GroupDirection, MIN_FIELD_ANGLE_DEG, NonLinear, Options, SensorNoise, SolveSummary,
+    Stage,
     Start, calibrate, calibrate_ungrouped, refine_from,
 };
 pub use error::{Error, Result};

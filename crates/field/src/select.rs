@@ -17,7 +17,7 @@
 //! selection runs on the other shots only, and the shot is scored with what it chose.
 
 use crate::calibration::{
-    FieldCalibration, NonLinear, Options, Prepared, Stage, assemble, build, calibrate_prepared,
+    CAUCHY_C, FieldCalibration, FitLoss, NonLinear, Options, Prepared, Stage, assemble, build, calibrate_prepared,
     prepare, write_back,
 };
 use crate::error::{Error, Result};
@@ -42,9 +42,24 @@ pub struct CandidateScore {
     pub failed: Option<String>,
 }
 
+/// One linear base's score in a selection.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BaseScore {
+    /// The loss.
+    pub loss: FitLoss,
+    /// Its leave-one-out accuracy (one-step refits), degrees.
+    pub loo_deg: f64,
+    /// The standard error of that mean, degrees.
+    pub se_deg: f64,
+}
+
 /// How [`select`] chose.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SelectionReport {
+    /// The linear base chosen (the non-linear candidates are fitted on it).
+    pub loss: FitLoss,
+    /// The two bases' scores (empty when `Options::loss` fixed the base).
+    pub bases: Vec<BaseScore>,
     /// The candidate chosen.
     pub chosen: Candidate,
     /// The per-component noise of a unit field estimated from the linear fit (sets the
@@ -59,15 +74,11 @@ pub struct SelectionReport {
 }
 
 /// The per-component noise of a unit field from a joint fit's residuals: `sqrt(2 cost /
-/// dof)`, `dof` the rows less every parameter (the eliminated dip and group directions
-/// too). `None` before the joint stage.
+/// dof)` of the least-squares fit, `dof` the rows less every parameter (the eliminated dip
+/// and group directions too). `None` before the joint stage.
 pub fn noise_sigma(cal: &FieldCalibration) -> Option<f64> {
-    let s = cal.solve.as_ref()?;
-    let dof = s
-        .rows
-        .saturating_sub(s.params + 1 + 2 * cal.groups.len())
-        .max(1);
-    Some((2.0 * s.cost / dof as f64).sqrt())
+    cal.solve.as_ref()?;
+    Some(cal.base().sigma)
 }
 
 /// The angle between shot `i`'s pointing direction and the mean direction of the other
@@ -131,7 +142,15 @@ fn fit_candidate(
     }
     // A noiseless fit still shrinks: sigma floored at 1e-6 of the field.
     let ridge = sigma.max(1e-6) / cand.tau;
-    let mut cal = build(prep, axis, &fixed(opts), cand.spec, ridge, &lin.start())?;
+    let mut cal = build(
+        prep,
+        axis,
+        &fixed(opts),
+        cand.spec,
+        ridge,
+        &lin.start(),
+        Some(lin.base()),
+    )?;
     cal.candidate = *cand;
     Ok(cal)
 }
@@ -180,6 +199,18 @@ pub fn one_step_loo(cal: &FieldCalibration, shots: &[Shot], axis: BodyAxis) -> R
         let mut r = vec![0.0; m];
         let mut jac = vec![0.0; m * n];
         prob.eval(&x0, &mut r, Some(&mut jac));
+        let f = inner.data.loss_scale;
+        if f > 0.0 {
+            // The robust loss: each row weighted by sqrt(rho'(z)), z = (r / f)^2 (the
+            // Gauss-Newton step of iteratively reweighted least squares).
+            for (q, rq) in r.iter_mut().enumerate() {
+                let w = 1.0 / (1.0 + (*rq / f).powi(2)).sqrt();
+                *rq *= w;
+                for v in &mut jac[q * n..(q + 1) * n] {
+                    *v *= w;
+                }
+            }
+        }
         let step = gauss_newton_step(DMatrix::from_row_slice(m, n, &jac), DVector::from_vec(r))
             .ok_or(Error::SingularCalibration {
                 sensor: "joint problem (one-step leave-one-out)",
@@ -234,8 +265,53 @@ pub fn select(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<FieldCal
         return Err(Error::NonLinearOrder(max_order));
     }
     let prep = prepare(shots, true)?;
-    let lin = calibrate_prepared(&prep, axis, &o, TermsSpec::NONE)?;
-    let sigma = noise_sigma(&lin).unwrap_or(0.0);
+    // The base: least squares, or the Cauchy loss at the least-squares noise, fixed by
+    // `opts.loss` or chosen by the same rule (least squares is the simpler).
+    let ls = calibrate_prepared(
+        &prep,
+        axis,
+        &o.clone().loss(FitLoss::LeastSquares),
+        TermsSpec::NONE,
+    )?;
+    let sigma = noise_sigma(&ls).unwrap_or(0.0);
+    let robust_fit = || {
+        let mut b = ls.base();
+        b.loss_scale = CAUCHY_C * sigma.max(1e-9);
+        build(&prep, axis, &o, TermsSpec::NONE, 0.0, &ls.start(), Some(b))
+    };
+    let mut base_scores = Vec::new();
+    let (lin, loss) = match opts.loss {
+        FitLoss::LeastSquares => (ls, FitLoss::LeastSquares),
+        FitLoss::Cauchy => (robust_fit()?, FitLoss::Cauchy),
+        FitLoss::Auto => {
+            let rob = robust_fit()?;
+            let (m_ls, se_ls) = mean_se(&one_step_loo(&ls, shots, axis)?);
+            let (m_rob, se_rob) = mean_se(&one_step_loo(&rob, shots, axis)?);
+            let bar = if m_ls <= m_rob {
+                m_ls + se_ls
+            } else {
+                m_rob + se_rob
+            };
+            base_scores = vec![
+                BaseScore {
+                    loss: FitLoss::LeastSquares,
+                    loo_deg: m_ls,
+                    se_deg: se_ls,
+                },
+                BaseScore {
+                    loss: FitLoss::Cauchy,
+                    loo_deg: m_rob,
+                    se_deg: se_rob,
+                },
+            ];
+            if m_ls <= bar {
+                (ls, FitLoss::LeastSquares)
+            } else {
+                (rob, FitLoss::Cauchy)
+            }
+        }
+    };
+
     let cands = candidates(&opts.families, max_order, axis);
     let mut fits: Vec<Option<FieldCalibration>> = Vec::with_capacity(cands.len());
     let mut scores = Vec::with_capacity(cands.len());
@@ -285,6 +361,8 @@ pub fn select(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<FieldCal
     let mut cal = fits[chosen].take().ok_or(Error::NotJoint)?;
     cal.candidate = cands[chosen];
     cal.selection = Some(SelectionReport {
+        loss,
+        bases: base_scores,
         chosen: cands[chosen],
         sigma,
         best_deg: best.loo_deg,
@@ -305,6 +383,8 @@ pub struct NestedFold {
     pub error_deg: f64,
     /// What the fold's selection chose.
     pub chosen: Candidate,
+    /// The loss of the fold's fit.
+    pub loss: FitLoss,
 }
 
 /// The leave-one-out of a whole calibration procedure, selection included.
@@ -344,6 +424,7 @@ pub fn nested_loo(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<Nest
             group,
             error_deg: held_out_error(&cal, shots, i)?,
             chosen: cal.candidate,
+            loss: cal.loss(),
         });
     }
     let n = per_fold.len().max(1) as f64;
