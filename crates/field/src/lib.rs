@@ -20,7 +20,7 @@ pub use error::{Error, Result};
 pub use evaluate::{Evaluation, GroupSpread, LooReport, LooShot, evaluate, loo, loo_of};
 pub use select::{
     CandidateScore, NestedFold, NestedLoo, SelectionReport, calibrate_candidate, held_out_error,
-    nested_loo, noise_sigma, one_step_loo, select,
+    effective_df, nested_loo, noise_sigma, one_step_loo, select,
 };
 pub use terms::{Basis, Candidate, Family, SensorTerms, TermsSpec};
 pub use frame::{Pointing, World};

@@ -37,6 +37,9 @@ pub struct CandidateScore {
     pub loo_deg: f64,
     /// The standard error of that mean, degrees.
     pub se_deg: f64,
+    /// The effective degrees of freedom of its non-linear terms (0 for the linear model):
+    /// its complexity in the tie rule.
+    pub edf: f64,
     /// Why its fit failed, when it did.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub failed: Option<String>,
@@ -225,6 +228,44 @@ pub fn one_step_loo(cal: &FieldCalibration, shots: &[Shot], axis: BodyAxis) -> R
     Ok(out)
 }
 
+/// The effective degrees of freedom of a fit's non-linear coefficients: with `A` the
+/// Jacobian at the solution including the ridge rows `rho I` of the `q` coefficients,
+/// `edf = q - rho^2 tr_nl((A^T A)^-1)` (the trace of the hat matrix less the parameters
+/// without shrinkage; Hastie, Tibshirani and Friedman, eq. 3.50). `q` without ridge, 0 for
+/// the linear model.
+pub fn effective_df(cal: &FieldCalibration) -> f64 {
+    let inner = &cal.inner;
+    let l = inner.layout;
+    let q = l.nl.n();
+    if q == 0 {
+        return 0.0;
+    }
+    let rho = inner.data.ridge;
+    if rho <= 0.0 {
+        return q as f64;
+    }
+    let le = Layout {
+        eliminate: true,
+        ..l
+    };
+    let prob = Joint::new(&inner.data, le, None, Vector3::z());
+    let (m, n) = trr::Problem::dims(&prob);
+    let mut r = vec![0.0; m];
+    let mut jac = vec![0.0; m * n];
+    prob.eval(&le.reduce(&inner.x), &mut r, Some(&mut jac));
+    let a = DMatrix::from_row_slice(m, n, &jac);
+    let rr = a.qr().r();
+    let Some(rinv) = rr.solve_upper_triangular(&DMatrix::identity(n, n)) else {
+        return q as f64;
+    };
+    // diag((A^T A)^-1) = row norms of R^-1, squared.
+    let first = le.nlg();
+    let tr: f64 = (first..first + q)
+        .map(|i| rinv.row(i).norm_squared())
+        .sum();
+    (q as f64 - rho * rho * tr).clamp(0.0, q as f64)
+}
+
 /// `-J^+ r` by a QR factorisation (full column rank), or an SVD when `R` is singular.
 fn gauss_newton_step(j: DMatrix<f64>, r: DVector<f64>) -> Option<DVector<f64>> {
     if j.iter().chain(r.iter()).any(|v| !v.is_finite()) {
@@ -326,6 +367,7 @@ pub fn select(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<FieldCal
                     candidate: *c,
                     loo_deg: mean,
                     se_deg: se,
+                    edf: effective_df(&cal),
                     failed: None,
                 });
                 errors.push(e);
@@ -338,6 +380,7 @@ pub fn select(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<FieldCal
                     candidate: *c,
                     loo_deg: f64::NAN,
                     se_deg: f64::NAN,
+                    edf: f64::NAN,
                     failed: Some(e.to_string()),
                 });
                 errors.push(Vec::new());
@@ -354,10 +397,14 @@ pub fn select(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<FieldCal
         .map(|(i, s)| (i, s.clone()))
         .ok_or(Error::NotJoint)?;
     let bar = best.loo_deg + best.se_deg;
+    // The simplest under the bar: the fewest effective degrees of freedom (the linear model
+    // has none; ties by the candidates' order).
     let chosen = scores
         .iter()
-        .position(|s| s.loo_deg <= bar)
-        .unwrap_or(ib);
+        .enumerate()
+        .filter(|(_, s)| s.loo_deg <= bar)
+        .min_by(|a, b| a.1.edf.total_cmp(&b.1.edf).then(a.0.cmp(&b.0)))
+        .map_or(ib, |(i, _)| i);
     let mut cal = fits[chosen].take().ok_or(Error::NotJoint)?;
     cal.candidate = cands[chosen];
     cal.selection = Some(SelectionReport {
