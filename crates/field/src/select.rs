@@ -40,6 +40,12 @@ pub struct CandidateScore {
     /// The effective degrees of freedom of its non-linear terms (0 for the linear model):
     /// its complexity in the tie rule.
     pub edf: f64,
+    /// The mean over held-out shots of the linear model's error less this one's, degrees.
+    pub gain_deg: f64,
+    /// The standard error of that mean, degrees.
+    pub gain_se_deg: f64,
+    /// Whether the gain is above `z` standard errors (the linear model: false).
+    pub significant: bool,
     /// Why its fit failed, when it did.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub failed: Option<String>,
@@ -72,6 +78,8 @@ pub struct SelectionReport {
     pub best_deg: f64,
     /// The bar of the one-standard-error rule: the best score plus its standard error.
     pub bar_deg: f64,
+    /// The number of standard errors by which terms must beat the linear model.
+    pub z: f64,
     /// Every candidate, in order of simplicity.
     pub scores: Vec<CandidateScore>,
 }
@@ -283,6 +291,38 @@ fn gauss_newton_step(j: DMatrix<f64>, r: DVector<f64>) -> Option<DVector<f64>> {
     j.svd(true, true).solve(&r, 1e-12).ok().map(|x| -x)
 }
 
+/// The standard normal quantile of `p` in (0, 1) (bisection on the distribution function;
+/// `erfc` by the Numerical Recipes Chebyshev fit, relative error below 1.2e-7).
+pub fn normal_quantile(p: f64) -> f64 {
+    let erfc = |x: f64| {
+        let z = x.abs();
+        let t = 1.0 / (1.0 + 0.5 * z);
+        let r = t * (-z * z - 1.265_512_23
+            + t * (1.000_023_68
+                + t * (0.374_091_96
+                    + t * (0.096_784_18
+                        + t * (-0.186_288_06
+                            + t * (0.278_868_07
+                                + t * (-1.135_203_98
+                                    + t * (1.488_515_87
+                                        + t * (-0.822_152_23 + t * 0.170_872_77)))))))))
+            .exp();
+        if x >= 0.0 { r } else { 2.0 - r }
+    };
+    let cdf = |x: f64| 0.5 * erfc(-x / std::f64::consts::SQRT_2);
+    let p = p.clamp(1e-12, 1.0 - 1e-12);
+    let (mut lo, mut hi) = (-10.0, 10.0);
+    for _ in 0..80 {
+        let mid = 0.5 * (lo + hi);
+        if cdf(mid) < p {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
 /// The mean and its standard error of a list of errors.
 fn mean_se(e: &[f64]) -> (f64, f64) {
     let n = e.len() as f64;
@@ -368,6 +408,9 @@ pub fn select(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<FieldCal
                     loo_deg: mean,
                     se_deg: se,
                     edf: effective_df(&cal),
+                    gain_deg: 0.0,
+                    gain_se_deg: 0.0,
+                    significant: false,
                     failed: None,
                 });
                 errors.push(e);
@@ -381,6 +424,9 @@ pub fn select(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<FieldCal
                     loo_deg: f64::NAN,
                     se_deg: f64::NAN,
                     edf: f64::NAN,
+                    gain_deg: f64::NAN,
+                    gain_se_deg: f64::NAN,
+                    significant: false,
                     failed: Some(e.to_string()),
                 });
                 errors.push(Vec::new());
@@ -388,21 +434,36 @@ pub fn select(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<FieldCal
             }
         }
     }
-    // The best finite score and the one-standard-error bar.
+    // Terms must beat the linear model, shot by shot: the mean of the paired differences
+    // of the held-out errors above `z` standard errors of it, `z` the one-sided 5 % point
+    // shared by the candidates (Bonferroni).
+    let k = scores.iter().skip(1).filter(|s| s.loo_deg.is_finite()).count();
+    let z = normal_quantile(1.0 - 0.05 / k.max(1) as f64);
+    for (c, e) in scores.iter_mut().zip(&errors).skip(1) {
+        if e.len() == errors[0].len() && !e.is_empty() {
+            let d: Vec<f64> = errors[0].iter().zip(e).map(|(a, b)| a - b).collect();
+            let (gain, se) = mean_se(&d);
+            c.gain_deg = gain;
+            c.gain_se_deg = se;
+            c.significant = gain > z * se;
+        }
+    }
+    // Among the linear model and the significant candidates: the best, the bar of the
+    // one-standard-error rule, and the simplest under it (the fewest effective degrees of
+    // freedom; the linear model has none; ties by the candidates' order).
+    let eligible = |i: usize, s: &CandidateScore| i == 0 || (s.significant && s.loo_deg.is_finite());
     let (ib, best) = scores
         .iter()
         .enumerate()
-        .filter(|(_, s)| s.loo_deg.is_finite())
+        .filter(|(i, s)| eligible(*i, s))
         .min_by(|a, b| a.1.loo_deg.total_cmp(&b.1.loo_deg))
         .map(|(i, s)| (i, s.clone()))
         .ok_or(Error::NotJoint)?;
     let bar = best.loo_deg + best.se_deg;
-    // The simplest under the bar: the fewest effective degrees of freedom (the linear model
-    // has none; ties by the candidates' order).
     let chosen = scores
         .iter()
         .enumerate()
-        .filter(|(_, s)| s.loo_deg <= bar)
+        .filter(|(i, s)| eligible(*i, s) && s.loo_deg <= bar)
         .min_by(|a, b| a.1.edf.total_cmp(&b.1.edf).then(a.0.cmp(&b.0)))
         .map_or(ib, |(i, _)| i);
     let mut cal = fits[chosen].take().ok_or(Error::NotJoint)?;
@@ -414,6 +475,7 @@ pub fn select(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<FieldCal
         sigma,
         best_deg: best.loo_deg,
         bar_deg: bar,
+        z,
         scores,
     });
     Ok(cal)
@@ -482,4 +544,15 @@ pub fn nested_loo(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<Nest
         nonlinear_folds: per_fold.iter().filter(|f| !f.chosen.is_linear()).count(),
         per_fold,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn normal_quantiles() {
+        // Published values: 1.6449 (95 %), 2.5758 (99.5 %), 0 (50 %).
+        assert!((super::normal_quantile(0.95) - 1.644_854).abs() < 1e-5);
+        assert!((super::normal_quantile(0.995) - 2.575_829).abs() < 1e-5);
+        assert!(super::normal_quantile(0.5).abs() < 1e-6);
+    }
 }
