@@ -80,7 +80,8 @@ pub struct Options {
     pub families: Vec<Family>,
     /// The noise of the sensors in the residual weights (default `Equal`).
     pub sensor_noise: SensorNoise,
-    /// The loss of the joint refinement (default least squares).
+    /// The loss of the joint refinement (default `Auto`: least squares for a fixed model,
+    /// chosen with the terms by [`NonLinear::Auto`]).
     pub loss: FitLoss,
 }
 
@@ -111,7 +112,7 @@ impl Default for Options {
             t0_c: None,
             families: Family::ALL.to_vec(),
             sensor_noise: SensorNoise::Equal,
-            loss: FitLoss::LeastSquares,
+            loss: FitLoss::Auto,
         }
     }
 }
@@ -256,14 +257,14 @@ pub const CAUCHY_C: f64 = 2.385;
 #[serde(rename_all = "snake_case")]
 pub enum FitLoss {
     /// Least squares.
-    #[default]
     LeastSquares,
     /// A Cauchy loss `ln(1 + (r / f)^2)` per residual, `f` = [`CAUCHY_C`] times the noise
     /// of the least-squares fit: a shot far off its group weighs less.
     Cauchy,
-    /// With [`NonLinear::Auto`]: least squares or Cauchy, chosen from the shots by the
-    /// same rule as the terms (least squares is the simpler); a fixed model fits least
-    /// squares.
+    /// With [`NonLinear::Auto`]: least squares or Cauchy, whichever has the lower
+    /// leave-one-out score on the shots (the same one-step statistic as the terms'); a
+    /// fixed model fits least squares.
+    #[default]
     Auto,
 }
 
@@ -694,6 +695,7 @@ pub(crate) fn build(
             }
         }
         if opts.loss == FitLoss::Cauchy {
+            // (`Auto` is least squares here: the selection chooses, not a fixed fit.)
             // From the least-squares solution, the robust fit at its noise.
             let f = CAUCHY_C * inner.base.sigma.max(1e-9);
             inner.data.loss_scale = f;

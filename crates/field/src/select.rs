@@ -212,13 +212,18 @@ pub fn one_step_loo(cal: &FieldCalibration, shots: &[Shot], axis: BodyAxis) -> R
         prob.eval(&x0, &mut r, Some(&mut jac));
         let f = inner.data.loss_scale;
         if f > 0.0 {
-            // The robust loss: each row weighted by sqrt(rho'(z)), z = (r / f)^2 (the
-            // Gauss-Newton step of iteratively reweighted least squares).
+            // The robust loss `ln(1 + z)`, `z = (r / f)^2`: the rows scaled as the solver
+            // scales them (Triggs et al.'s correction, scipy's and trr's), `J` by
+            // `sqrt(rho' + 2 rho'' z)` and `r` by `rho' / sqrt(..)`, so the step is the
+            // Gauss-Newton step of the robust cost.
             for (q, rq) in r.iter_mut().enumerate() {
-                let w = 1.0 / (1.0 + (*rq / f).powi(2)).sqrt();
-                *rq *= w;
+                let z = (*rq / f).powi(2);
+                let r1 = 1.0 / (1.0 + z);
+                let r2 = -r1 * r1;
+                let js = (r1 + 2.0 * r2 * z).max(f64::EPSILON).sqrt();
+                *rq *= r1 / js;
                 for v in &mut jac[q * n..(q + 1) * n] {
-                    *v *= w;
+                    *v *= js;
                 }
             }
         }
@@ -347,7 +352,7 @@ pub fn select(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<FieldCal
     }
     let prep = prepare(shots, true)?;
     // The base: least squares, or the Cauchy loss at the least-squares noise, fixed by
-    // `opts.loss` or chosen by the same rule (least squares is the simpler).
+    // `opts.loss` or chosen by the lower leave-one-out score (least squares on a tie).
     let ls = calibrate_prepared(
         &prep,
         axis,
@@ -368,11 +373,6 @@ pub fn select(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<FieldCal
             let rob = robust_fit()?;
             let (m_ls, se_ls) = mean_se(&one_step_loo(&ls, shots, axis)?);
             let (m_rob, se_rob) = mean_se(&one_step_loo(&rob, shots, axis)?);
-            let bar = if m_ls <= m_rob {
-                m_ls + se_ls
-            } else {
-                m_rob + se_rob
-            };
             base_scores = vec![
                 BaseScore {
                     loss: FitLoss::LeastSquares,
@@ -385,7 +385,8 @@ pub fn select(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<FieldCal
                     se_deg: se_rob,
                 },
             ];
-            if m_ls <= bar {
+            // The two bases have the same parameters: no tie rule, the lower score wins.
+            if m_ls <= m_rob {
                 (ls, FitLoss::LeastSquares)
             } else {
                 (rob, FitLoss::Cauchy)
