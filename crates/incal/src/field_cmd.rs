@@ -69,7 +69,9 @@ pub struct FieldFlags {
     /// How far to go: ellipsoid, aligned or joint.
     #[arg(long, default_value = "joint", value_parser = hf::parse_stage)]
     pub stage: Stage,
-    /// Non-linear terms (joint stage): off, auto (chosen by leave-one-out), 1 or 2.
+    /// Non-linear terms (joint stage): off, 1 or 2 (odd orders), or auto: no terms or
+    /// one family (odd, Gaussian radial-basis, quadratic accelerometer) with its
+    /// shrinkage, and the loss (least squares or Cauchy), chosen from the shots alone.
     #[arg(long, default_value = "off", value_parser = hf::parse_nonlinear)]
     pub nonlinear: NonLinear,
     /// The dip, degrees, when known (default: estimated).
@@ -212,13 +214,17 @@ pub struct SensorJson {
     pub k_row_major: [f64; 9],
     /// `O`, raw units.
     pub o: [f64; 3],
-    /// Odd-polynomial coefficients per order (cubic, quintic) and axis; empty: linear.
-    #[serde(default)]
+    /// Non-linear terms per raw axis, applied to `v - O` before `K^-1` (absent: linear).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub terms: Option<field::SensorTerms>,
+    /// The odd polynomial of files before the per-axis terms (applied after `K^-1`): no
+    /// longer applied; a file that has one is refused (recalibrate).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub nonlinear: Vec<[f64; 3]>,
 }
 
 impl SensorJson {
-    fn of(e: &model::SensorErrors, nl: &[[f64; 3]]) -> Self {
+    fn of(e: &model::SensorErrors, terms: Option<&field::SensorTerms>) -> Self {
         let k = e.k;
         Self {
             k_row_major: [
@@ -233,7 +239,8 @@ impl SensorJson {
                 k[(2, 2)],
             ],
             o: [e.o.x, e.o.y, e.o.z],
-            nonlinear: nl.to_vec(),
+            terms: terms.cloned(),
+            nonlinear: Vec::new(),
         }
     }
 
@@ -241,8 +248,8 @@ impl SensorJson {
         Matrix3::from_row_slice(&self.k_row_major)
     }
 
-    /// `h(D^-1 K^-1 (v - O - O1 dT - O2 dT^2))` with the odd polynomial per axis,
-    /// `D = I + S1 dT + S2 dT^2` (all zero without temperature terms).
+    /// `D^-1 K^-1 h(v - O - O1 dT - O2 dT^2)`, `D = I + S1 dT + S2 dT^2` (all zero without
+    /// temperature terms): the field crate's correction.
     fn correct(
         &self,
         ki: &Matrix3<f64>,
@@ -250,18 +257,7 @@ impl SensorJson {
         t: &SensorTemperature,
         dt: f64,
     ) -> Vector3<f64> {
-        let x = (ki * (v - Vector3::from(self.o) - t.offset_change(dt)))
-            .component_div(&t.scale_factors(dt));
-        let mut y = x;
-        for j in 0..3 {
-            let x2 = x[j] * x[j];
-            let mut pw = x[j] * x2;
-            for c in &self.nonlinear {
-                y[j] += c[j] * pw;
-                pw *= x2;
-            }
-        }
-        y
+        field::terms::correct_sensor(ki, &Vector3::from(self.o), self.terms.as_ref(), t, v, dt)
     }
 }
 
@@ -270,6 +266,10 @@ impl SensorJson {
 pub struct FieldParams {
     /// Always [`FORMAT`].
     pub format: String,
+    /// The model fitted (`linear` or the terms and their prior size) and, with
+    /// `--nonlinear auto`, how it was chosen.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<serde_json::Value>,
     /// The named pointing axis.
     pub axis: String,
     /// The stage reached.
@@ -309,6 +309,11 @@ pub struct FieldParams {
 fn params_of(cal: &FieldCalibration, dip_known: bool) -> Result<FieldParams> {
     Ok(FieldParams {
         format: FORMAT.into(),
+        model: Some(serde_json::json!({
+            "candidate": cal.candidate.to_string(),
+            "loss": cal.loss(),
+            "selection": cal.selection,
+        })),
         axis: cal.axis.to_string(),
         stage: hf::stage_name(cal.stage).into(),
         dip_deg: cal.dip_deg,
@@ -320,8 +325,8 @@ fn params_of(cal: &FieldCalibration, dip_known: bool) -> Result<FieldParams> {
         ],
         axis_misalignment_deg: cal.axis_misalignment_deg(),
         inter_sensor_rotation_deg: cal.inter_sensor_rotation().1,
-        acc: SensorJson::of(&cal.acc, &cal.nonlinear_acc),
-        mag: SensorJson::of(&cal.mag, &cal.nonlinear_mag),
+        acc: SensorJson::of(&cal.acc, cal.nonlinear_acc.as_ref()),
+        mag: SensorJson::of(&cal.mag, cal.nonlinear_mag.as_ref()),
         groups: cal
             .groups
             .iter()
@@ -372,24 +377,6 @@ pub fn calibrate_field(a: &CalibrateFieldArgs) -> Result<()> {
     let f = &a.field;
     let opts = f.options()?;
     let shots = read_shots(&f.shots)?;
-    // `Auto` is a choice by leave-one-out: run it, then calibrate at the chosen order.
-    let opts = match opts.nonlinear {
-        NonLinear::Auto { .. } => {
-            let l = field::loo(&shots, f.axis, &opts)
-                .with_context(|| format!("{}: choosing the non-linear order", f.shots.display()))?;
-            println!("non-linear order chosen by leave-one-out: {}", l.order);
-            for t in &l.tried {
-                println!("  order {}: LOO {:.4} deg", t.order, t.accuracy_deg);
-            }
-            let o = if l.order == 0 {
-                NonLinear::Off
-            } else {
-                NonLinear::Order(l.order)
-            };
-            opts.nonlinear(o)
-        }
-        _ => opts,
-    };
     let cal = field::calibrate(&shots, f.axis, &opts)
         .with_context(|| format!("{}: field calibration", f.shots.display()))?;
     let ev = field::evaluate(&cal, &shots)?;
@@ -415,6 +402,7 @@ pub fn calibrate_field(a: &CalibrateFieldArgs) -> Result<()> {
         f.axis,
         hf::stage_name(cal.stage)
     );
+    o += &selection_text(&cal);
     match &cal.solve {
         Some(s) => {
             o += &format!(
@@ -468,6 +456,54 @@ pub fn calibrate_field(a: &CalibrateFieldArgs) -> Result<()> {
     Ok(())
 }
 
+/// The model and, with `--nonlinear auto`, how it was chosen from the shots.
+fn selection_text(cal: &FieldCalibration) -> String {
+    let loss = match cal.loss() {
+        field::FitLoss::Cauchy => "Cauchy loss",
+        _ => "least squares",
+    };
+    let Some(s) = &cal.selection else {
+        return format!("model: {} ({loss})\n", cal.candidate);
+    };
+    let mut o = format!(
+        "model chosen from these shots alone: {} ({loss}); noise {:.2e} per component of a unit field\n",
+        s.chosen, s.sigma
+    );
+    for b in &s.bases {
+        o += &format!(
+            "  base {:?}: one-step LOO {:.4} +- {:.4} deg\n",
+            b.loss, b.loo_deg, b.se_deg
+        );
+    }
+    o += &format!(
+        "  terms must beat the linear model by {:.2} standard errors of the paired differences; then the simplest within one standard error of the best ({:.4} + {:.4} deg)\n",
+        s.z,
+        s.best_deg,
+        s.bar_deg - s.best_deg
+    );
+    for c in &s.scores {
+        match &c.failed {
+            Some(e) => o += &format!("  {}: fit failed: {e}\n", c.candidate),
+            None => {
+                o += &format!(
+                    "  {}: one-step LOO {:.4} +- {:.4} deg, edf {:.1}",
+                    c.candidate, c.loo_deg, c.se_deg, c.edf
+                );
+                if !c.candidate.is_linear() {
+                    o += &format!(
+                        ", gain {:+.4} +- {:.4}{}",
+                        c.gain_deg,
+                        c.gain_se_deg,
+                        if c.significant { " (significant)" } else { "" }
+                    );
+                }
+                o += "\n";
+            }
+        }
+    }
+    o
+}
+
 fn identifiability_text(id: &Identifiability, temperature: bool) -> String {
     let sv: Vec<String> = id
         .singular_values
@@ -515,12 +551,8 @@ pub fn loo(a: &LooArgs) -> Result<()> {
     let shots = read_shots(&f.shots)?;
     let l = field::loo(&shots, f.axis, &opts)
         .with_context(|| format!("{}: leave-one-out", f.shots.display()))?;
-    let full = match opts.nonlinear {
-        NonLinear::Auto { .. } if l.order > 0 => opts.clone().nonlinear(NonLinear::Order(l.order)),
-        NonLinear::Auto { .. } => opts.clone().nonlinear(NonLinear::Off),
-        _ => opts.clone(),
-    };
-    let cal = field::calibrate(&shots, f.axis, &full)
+    // The full-data calibration with the same options (with `auto`, its own selection).
+    let cal = field::calibrate(&shots, f.axis, &opts)
         .with_context(|| format!("{}: field calibration", f.shots.display()))?;
     let ev = field::evaluate(&cal, &shots)?;
     if a.json {
@@ -530,6 +562,9 @@ pub fn loo(a: &LooArgs) -> Result<()> {
             "axis": f.axis.to_string(),
             "stage": hf::stage_name(f.stage),
             "order": l.order,
+            "nested": l.nested.is_some(),
+            "model": cal.candidate.to_string(),
+            "per_fold_model": l.nested.as_ref().map(|n| n.per_fold.iter().map(|p| format!("{} ({:?})", p.chosen, p.loss)).collect::<Vec<_>>()),
             "temperature": f.temperature.order.name(),
             "t0_c": cal.temperature.as_ref().map(|t| t.t0_c),
             "loo_mean_deg": l.accuracy_deg,
@@ -546,17 +581,27 @@ pub fn loo(a: &LooArgs) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&v)?);
         return Ok(());
     }
-    let mut o = format!(
-        "leave-one-out over {} grouped shots (axis {}, stage {}{}):\n",
-        l.shots.len(),
-        f.axis,
-        hf::stage_name(f.stage),
-        if l.order > 0 {
-            format!(", non-linear order {}", l.order)
-        } else {
-            String::new()
-        }
-    ) + &cal.temperature.as_ref().map_or(String::new(), |t| {
+    let mut o = match &l.nested {
+        Some(n) => format!(
+            "nested leave-one-out over {} grouped shots (axis {}): each fold chooses its terms and loss from its {} training shots alone, as calibrate-field --nonlinear auto does; {} of {} folds chose non-linear terms\n",
+            l.shots.len(),
+            f.axis,
+            shots.len() - 1,
+            n.nonlinear_folds,
+            n.per_fold.len()
+        ),
+        None => format!(
+            "leave-one-out over {} grouped shots (axis {}, stage {}{}):\n",
+            l.shots.len(),
+            f.axis,
+            hf::stage_name(f.stage),
+            if l.order > 0 {
+                format!(", non-linear order {}", l.order)
+            } else {
+                String::new()
+            }
+        ),
+    } + &cal.temperature.as_ref().map_or(String::new(), |t| {
         format!(
             "  refitted with {} temperature terms at T0 = {:.2} degC\n",
             t.order, t.t0_c
@@ -572,6 +617,15 @@ pub fn loo(a: &LooArgs) -> Result<()> {
             l.unconverged
         );
     }
+    if let Some(n) = &l.nested {
+        for p in &n.per_fold {
+            o += &format!(
+                "  fold {:2} (group {}): {:.4} deg, {} ({:?})\n",
+                p.index, p.group, p.error_deg, p.chosen, p.loss
+            );
+        }
+    }
+    o += &format!("full data: {}", selection_text(&cal));
     o += &format!(
         "in-sample: group spread mean {:.4} deg (max {:.4}), magnitude uniformity {:.2e}, dip {:.3} deg (std {:.4})\n",
         ev.group_spread_deg,
@@ -608,6 +662,11 @@ impl Pointer {
                 .try_inverse()
                 .with_context(|| format!("{what} K is singular"))
         };
+        if !(p.acc.nonlinear.is_empty() && p.mag.nonlinear.is_empty()) {
+            bail!(
+                "the file's non-linear terms (`nonlinear`) are those of an older incal (an odd polynomial after K^-1), which this version no longer applies: recalibrate with calibrate-field"
+            );
+        }
         let pv = Vector3::from(p.pointing_axis);
         if !(pv.norm() > 0.5 && pv.norm() < 2.0) {
             bail!("pointing_axis {:?} is not a unit vector", p.pointing_axis);
