@@ -208,7 +208,8 @@ fn main() -> Res<()> {
         let mut nl = Vec::new();
         for v in &vars {
             if v.nested {
-                let n = nested_loo(&shots, axis, &v.opts).map_err(|e| format!("{d}, {}: {e}", v.key))?;
+                let n = nested_loo(&shots, axis, &v.opts)
+                    .map_err(|e| format!("{d}, {}: {e}", v.key))?;
                 loo_v.push(n.mean_deg);
                 nl.push(Some(n.nonlinear_folds));
             } else {
@@ -347,7 +348,13 @@ fn write_md(path: &Path, vars: &[Variant], rows: &[Row]) -> Res<()> {
     }
     o += "\n\nVariants:\n\n";
     for v in vars {
-        writeln!(o, "- `{}`{}: {}", v.key, if v.nested { "*" } else { "" }, v.what)?;
+        writeln!(
+            o,
+            "- `{}`{}: {}",
+            v.key,
+            if v.nested { "*" } else { "" },
+            v.what
+        )?;
     }
     o += "\n## Time (CPU of one thread per call, mean of repeated calls)\n\n\
           | device | linear calibration, ms | calibration with selection (auto), ms | nested LOO of auto (16 folds), s |\n\
@@ -385,7 +392,13 @@ const COLOURS: [RGBColor; 8] = [
 /// LOO per device: incal's linear and nested variants (filled markers) beside mag_cal's
 /// (open markers).
 fn figure(path: &Path, vars: &[Variant], rows: &[Row]) -> Res<()> {
-    let pick = ["linear", "linear_cauchy", "gaussian", "auto_least_squares", "auto"];
+    let pick = [
+        "linear",
+        "linear_cauchy",
+        "gaussian",
+        "auto_least_squares",
+        "auto",
+    ];
     let labels = [
         "incal linear (least squares)",
         "incal linear (Cauchy loss)",
@@ -461,13 +474,20 @@ fn figure(path: &Path, vars: &[Variant], rows: &[Row]) -> Res<()> {
     // Legend, beside the data.
     let mut y = 70;
     let text = ("sans-serif", 17).into_font();
-    legend.draw(&Text::new("* chosen in each fold", (10, y - 40), text.clone()))?;
+    legend.draw(&Text::new(
+        "* chosen in each fold",
+        (10, y - 40),
+        text.clone(),
+    ))?;
     for (s, l) in labels.iter().enumerate().take(idx.len()) {
         legend.draw(&Circle::new((18, y), 5, COLOURS[s].filled()))?;
         legend.draw(&Text::new(*l, (32, y - 9), text.clone()))?;
         y += 30;
     }
-    for (k, l) in ["mag_cal linear", "mag_cal fast non-linear"].iter().enumerate() {
+    for (k, l) in ["mag_cal linear", "mag_cal fast non-linear"]
+        .iter()
+        .enumerate()
+    {
         legend.draw(&TriangleMarker::new(
             (18, y),
             6,

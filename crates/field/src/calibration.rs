@@ -839,9 +839,7 @@ pub(crate) fn assemble(
                     s: f64| {
             d.iter()
                 .enumerate()
-                .map(|(i, v)| {
-                    crate::terms::correct_sensor(a, o, tr, t, &(v * s + c), dt(i)).norm()
-                })
+                .map(|(i, v)| crate::terms::correct_sensor(a, o, tr, t, &(v * s + c), dt(i)).norm())
                 .sum::<f64>()
                 / d.len() as f64
         };
@@ -898,7 +896,6 @@ pub(crate) fn assemble(
         inner,
     })
 }
-
 
 impl FieldCalibration {
     /// Calibrated body-frame gravity and field of one raw reading pair recorded at

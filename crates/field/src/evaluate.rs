@@ -5,8 +5,8 @@ use crate::calibration::{
     FieldCalibration, NonLinear, Options, Prepared, Stage, assemble, calibrate_prepared, prepare,
     refine,
 };
-use crate::select::NestedLoo;
 use crate::error::{Error, Result};
+use crate::select::NestedLoo;
 use model::{BodyAxis, Shot};
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -235,7 +235,6 @@ pub fn loo_of(
         nested: None,
     })
 }
-
 
 fn without(p: &Prepared, i: usize) -> Prepared {
     let keep = |v: &Vec<Vector3<f64>>| {

@@ -675,7 +675,10 @@ impl<'a> Joint<'a> {
             }
         }
         let na = l.nl.n_axes();
-        for (off, b, p, u) in [(l.nlg(), l.nl.acc, &pg, c.ug), (l.nlm(), l.nl.mag, &pm, c.um)] {
+        for (off, b, p, u) in [
+            (l.nlg(), l.nl.acc, &pg, c.ug),
+            (l.nlm(), l.nl.mag, &pm, c.um),
+        ] {
             let Some(b) = b else { continue };
             for j in 0..3 {
                 let Some(s) = l.nl.axis_slot(j) else { continue };

@@ -12,18 +12,17 @@ pub mod select;
 pub mod terms;
 
 pub use calibration::{
-    CAUCHY_C, FieldCalibration, FitLoss, GroupDirection, MIN_FIELD_ANGLE_DEG, NonLinear, Options, SensorNoise, SolveSummary,
-    Stage,
-    Start, calibrate, calibrate_ungrouped, refine_from,
+    CAUCHY_C, FieldCalibration, FitLoss, GroupDirection, MIN_FIELD_ANGLE_DEG, NonLinear, Options,
+    SensorNoise, SolveSummary, Stage, Start, calibrate, calibrate_ungrouped, refine_from,
 };
 pub use error::{Error, Result};
 pub use evaluate::{Evaluation, GroupSpread, LooReport, LooShot, evaluate, loo, loo_of};
+pub use frame::{Pointing, World};
 pub use select::{
-    CandidateScore, NestedFold, NestedLoo, SelectionReport, calibrate_candidate, held_out_error,
-    effective_df, nested_loo, noise_sigma, one_step_loo, select,
+    CandidateScore, NestedFold, NestedLoo, SelectionReport, calibrate_candidate, effective_df,
+    held_out_error, nested_loo, noise_sigma, one_step_loo, select,
 };
 pub use terms::{Basis, Candidate, Family, SensorTerms, TermsSpec};
-pub use frame::{Pointing, World};
 
 /// The joint problem's Jacobian at a solution, with named columns, for an identifiability
 /// analysis (singular values, null directions by name).

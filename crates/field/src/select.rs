@@ -17,8 +17,8 @@
 //! selection runs on the other shots only, and the shot is scored with what it chose.
 
 use crate::calibration::{
-    CAUCHY_C, FieldCalibration, FitLoss, NonLinear, Options, Prepared, Stage, assemble, build, calibrate_prepared,
-    prepare, write_back,
+    CAUCHY_C, FieldCalibration, FitLoss, NonLinear, Options, Prepared, Stage, assemble, build,
+    calibrate_prepared, prepare, refine, write_back,
 };
 use crate::error::{Error, Result};
 use crate::joint::{Joint, Layout};
@@ -114,10 +114,7 @@ pub fn held_out_error(cal: &FieldCalibration, shots: &[Shot], i: usize) -> Resul
         }
     }
     if n == 0 {
-        return Err(Error::SmallGroup {
-            group: k,
-            found: 1,
-        });
+        return Err(Error::SmallGroup { group: k, found: 1 });
     }
     Ok(crate::frame::angle(&wi, &rest).to_degrees())
 }
@@ -164,6 +161,19 @@ fn fit_candidate(
     )?;
     cal.candidate = *cand;
     Ok(cal)
+}
+
+/// The tolerance at which [`select`] screens the non-linear candidates.
+pub const SCREEN_TOL: f64 = 1e-7;
+
+/// The joint refinement of `cal` again from its solution, at `opts.tol`.
+fn polish(cal: &FieldCalibration, opts: &Options) -> Result<FieldCalibration> {
+    let mut inner = cal.inner.clone();
+    let s = refine(&mut inner, None, opts)?;
+    let counts: Vec<usize> = cal.groups.iter().map(|g| g.shots).collect();
+    let mut out = assemble(inner, cal.axis, Stage::Joint, Some(s), &counts)?;
+    out.candidate = cal.candidate;
+    Ok(out)
 }
 
 /// Calibrate with one fixed candidate: the linear joint fit, then (for a non-linear
@@ -273,9 +283,7 @@ pub fn effective_df(cal: &FieldCalibration) -> f64 {
     };
     // diag((A^T A)^-1) = row norms of R^-1, squared.
     let first = le.nlg();
-    let tr: f64 = (first..first + q)
-        .map(|i| rinv.row(i).norm_squared())
-        .sum();
+    let tr: f64 = (first..first + q).map(|i| rinv.row(i).norm_squared()).sum();
     (q as f64 - rho * rho * tr).clamp(0.0, q as f64)
 }
 
@@ -285,7 +293,10 @@ fn gauss_newton_step(j: DMatrix<f64>, r: DVector<f64>) -> Option<DVector<f64>> {
         return None;
     }
     let qr = j.clone().qr();
-    let qtr = qr.q().transpose() * &r;
+    let mut qtr = r.clone();
+    qr.q_tr_mul(&mut qtr);
+    let n = j.ncols();
+    let qtr = qtr.rows(0, n).into_owned();
     let rr = qr.r();
     let tiny = rr.diagonal().iter().map(|d| d.abs()).fold(0.0, f64::max) * 1e-12;
     if rr.diagonal().iter().all(|d| d.abs() > tiny)
@@ -302,16 +313,17 @@ pub fn normal_quantile(p: f64) -> f64 {
     let erfc = |x: f64| {
         let z = x.abs();
         let t = 1.0 / (1.0 + 0.5 * z);
-        let r = t * (-z * z - 1.265_512_23
-            + t * (1.000_023_68
-                + t * (0.374_091_96
-                    + t * (0.096_784_18
-                        + t * (-0.186_288_06
-                            + t * (0.278_868_07
-                                + t * (-1.135_203_98
-                                    + t * (1.488_515_87
-                                        + t * (-0.822_152_23 + t * 0.170_872_77)))))))))
-            .exp();
+        let r = t
+            * (-z * z - 1.265_512_23
+                + t * (1.000_023_68
+                    + t * (0.374_091_96
+                        + t * (0.096_784_18
+                            + t * (-0.186_288_06
+                                + t * (0.278_868_07
+                                    + t * (-1.135_203_98
+                                        + t * (1.488_515_87
+                                            + t * (-0.822_152_23 + t * 0.170_872_77)))))))))
+                .exp();
         if x >= 0.0 { r } else { 2.0 - r }
     };
     let cdf = |x: f64| 0.5 * erfc(-x / std::f64::consts::SQRT_2);
@@ -398,8 +410,14 @@ pub fn select(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<FieldCal
     let mut fits: Vec<Option<FieldCalibration>> = Vec::with_capacity(cands.len());
     let mut scores = Vec::with_capacity(cands.len());
     let mut errors: Vec<Vec<f64>> = Vec::with_capacity(cands.len());
+    // Candidates are screened at a looser tolerance (their held-out errors need 1e-4 deg,
+    // not 1e-10 of the cost); the one chosen is then polished at `opts.tol`.
+    let screen = Options {
+        tol: o.tol.max(SCREEN_TOL),
+        ..o.clone()
+    };
     for c in &cands {
-        let res = fit_candidate(&prep, axis, &o, &lin, sigma, c)
+        let res = fit_candidate(&prep, axis, &screen, &lin, sigma, c)
             .and_then(|cal| one_step_loo(&cal, shots, axis).map(|e| (cal, e)));
         match res {
             Ok((cal, e)) => {
@@ -438,7 +456,11 @@ pub fn select(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<FieldCal
     // Terms must beat the linear model, shot by shot: the mean of the paired differences
     // of the held-out errors above `z` standard errors of it, `z` the one-sided 5 % point
     // shared by the candidates (Bonferroni).
-    let k = scores.iter().skip(1).filter(|s| s.loo_deg.is_finite()).count();
+    let k = scores
+        .iter()
+        .skip(1)
+        .filter(|s| s.loo_deg.is_finite())
+        .count();
     let z = normal_quantile(1.0 - 0.05 / k.max(1) as f64);
     for (c, e) in scores.iter_mut().zip(&errors).skip(1) {
         if e.len() == errors[0].len() && !e.is_empty() {
@@ -452,7 +474,8 @@ pub fn select(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<FieldCal
     // Among the linear model and the significant candidates: the best, the bar of the
     // one-standard-error rule, and the simplest under it (the fewest effective degrees of
     // freedom; the linear model has none; ties by the candidates' order).
-    let eligible = |i: usize, s: &CandidateScore| i == 0 || (s.significant && s.loo_deg.is_finite());
+    let eligible =
+        |i: usize, s: &CandidateScore| i == 0 || (s.significant && s.loo_deg.is_finite());
     let (ib, best) = scores
         .iter()
         .enumerate()
@@ -468,6 +491,9 @@ pub fn select(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<FieldCal
         .min_by(|a, b| a.1.edf.total_cmp(&b.1.edf).then(a.0.cmp(&b.0)))
         .map_or(ib, |(i, _)| i);
     let mut cal = fits[chosen].take().ok_or(Error::NotJoint)?;
+    if chosen > 0 {
+        cal = polish(&cal, &o)?;
+    }
     cal.candidate = cands[chosen];
     cal.selection = Some(SelectionReport {
         loss,

@@ -314,11 +314,7 @@ pub fn across_axes(axis: model::BodyAxis) -> [bool; 3] {
 /// The candidates of `families` (odd orders up to `max_order`), linear first, then by
 /// number of coefficients and, at equal count, the stronger shrinkage first: the order of
 /// simplicity the selection's tie rule uses.
-pub fn candidates(
-    families: &[Family],
-    max_order: usize,
-    axis: model::BodyAxis,
-) -> Vec<Candidate> {
+pub fn candidates(families: &[Family], max_order: usize, axis: model::BodyAxis) -> Vec<Candidate> {
     let axes = across_axes(axis);
     let mut specs = Vec::new();
     for f in families {
@@ -391,7 +387,10 @@ mod tests {
         let c = candidates(&Family::ALL, 2, model::BodyAxis::Y);
         assert!(c[0].is_linear());
         assert_eq!(c.len(), 1 + 5 * TAUS.len());
-        assert!(c.windows(2).all(|w| w[0].n_coefficients() <= w[1].n_coefficients()));
+        assert!(
+            c.windows(2)
+                .all(|w| w[0].n_coefficients() <= w[1].n_coefficients())
+        );
         // y is the pointing axis: terms on x and z only.
         assert_eq!(c[1].spec.axes, [true, false, true]);
     }

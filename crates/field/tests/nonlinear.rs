@@ -97,7 +97,11 @@ fn linear_devices_keep_the_linear_model() {
     let mut kept = 0;
     for seed in 0..12 {
         let mut r = rng(500 + seed);
-        let axis = if seed % 2 == 0 { BodyAxis::Y } else { BodyAxis::Z };
+        let axis = if seed % 2 == 0 {
+            BodyAxis::Y
+        } else {
+            BodyAxis::Z
+        };
         let t = device(&mut r, axis);
         let (shots, _) = shots(&t, USUAL, 0.002, &mut r);
         let cal = select(&shots, axis, &auto()).unwrap();
@@ -123,7 +127,11 @@ fn linear_devices_keep_the_linear_model() {
         let lin = loo(&shots, axis, &Options::default()).unwrap().accuracy_deg;
         let n = nested_loo(&shots, axis, &auto()).unwrap();
         println!("  linear {lin:.4} nested auto {:.4}", n.mean_deg);
-        assert!(n.mean_deg < 1.03 * lin, "seed {seed}: {} vs {lin}", n.mean_deg);
+        assert!(
+            n.mean_deg < 1.03 * lin,
+            "seed {seed}: {} vs {lin}",
+            n.mean_deg
+        );
     }
     println!("linear kept on {kept} of 12");
 }
@@ -155,7 +163,10 @@ fn a_cubic_magnetometer_is_improved_by_the_odd_terms() {
     let lin = loo(&shots, BodyAxis::Y, &Options::default()).unwrap();
     let o = auto().families(&[Family::Odd]);
     let n = nested_loo(&shots, BodyAxis::Y, &o).unwrap();
-    println!("linear {:.4} nested odd {:.4}", lin.accuracy_deg, n.mean_deg);
+    println!(
+        "linear {:.4} nested odd {:.4}",
+        lin.accuracy_deg, n.mean_deg
+    );
     assert!(n.mean_deg < 0.5 * lin.accuracy_deg);
     let cal = calibrate(&shots, BodyAxis::Y, &o).unwrap();
     assert!(cal.nonlinear_mag.is_some());

@@ -10,7 +10,10 @@ use model::{BodyAxis, Shot};
 use nalgebra::Vector3;
 
 fn read(device: &str) -> Vec<Shot> {
-    let path = format!("{}/../../data/real_shots/{device}.csv", env!("CARGO_MANIFEST_DIR"));
+    let path = format!(
+        "{}/../../data/real_shots/{device}.csv",
+        env!("CARGO_MANIFEST_DIR")
+    );
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
     text.lines()
         .skip(1)
@@ -57,10 +60,21 @@ fn real_devices_nested_auto_is_never_much_worse_than_linear() {
             n.mean_deg, n.nonlinear_folds
         );
         // The linear figure: one solve per fold, no choice: tight.
-        assert!((lin - rec_lin).abs() < 1e-3, "{d}: linear {lin} vs {rec_lin}");
-        assert!((n.mean_deg - rec_auto).abs() < 0.03, "{d}: auto {} vs {rec_auto}", n.mean_deg);
+        assert!(
+            (lin - rec_lin).abs() < 1e-3,
+            "{d}: linear {lin} vs {rec_lin}"
+        );
+        assert!(
+            (n.mean_deg - rec_auto).abs() < 0.03,
+            "{d}: auto {} vs {rec_auto}",
+            n.mean_deg
+        );
         // The criterion: never more than 0.02 deg worse than the linear fit.
-        assert!(n.mean_deg <= lin + 0.02, "{d}: auto {} vs linear {lin}", n.mean_deg);
+        assert!(
+            n.mean_deg <= lin + 0.02,
+            "{d}: auto {} vs linear {lin}",
+            n.mean_deg
+        );
         sum_lin += lin;
         sum_auto += n.mean_deg;
     }

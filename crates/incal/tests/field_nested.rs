@@ -38,11 +38,23 @@ fn loo_auto_is_an_outer_loop_of_calibrate_field_auto() {
     let group = |r: &String| r.rsplit(',').next().unwrap().trim().parse::<i64>().unwrap();
 
     let out = incal()
-        .args(["loo", "--axis", "y", "--nonlinear", "auto", "--json", "--shots"])
+        .args([
+            "loo",
+            "--axis",
+            "y",
+            "--nonlinear",
+            "auto",
+            "--json",
+            "--shots",
+        ])
         .arg(&data)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["nested"], true);
     let reported = v["loo_mean_deg"].as_f64().unwrap();
@@ -65,13 +77,24 @@ fn loo_auto_is_an_outer_loop_of_calibrate_field_auto() {
         std::fs::write(&train, t).unwrap();
         let params = dir.path().join(format!("p{i}.json"));
         let st = incal()
-            .args(["calibrate-field", "--axis", "y", "--nonlinear", "auto", "--shots"])
+            .args([
+                "calibrate-field",
+                "--axis",
+                "y",
+                "--nonlinear",
+                "auto",
+                "--shots",
+            ])
             .arg(&train)
             .arg("--out")
             .arg(&params)
             .output()
             .unwrap();
-        assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+        assert!(
+            st.status.success(),
+            "{}",
+            String::from_utf8_lossy(&st.stderr)
+        );
         let ang = incal()
             .args(["angles-field", "--json", "--shots"])
             .arg(&data)
@@ -79,7 +102,11 @@ fn loo_auto_is_an_outer_loop_of_calibrate_field_auto() {
             .arg(&params)
             .output()
             .unwrap();
-        assert!(ang.status.success(), "{}", String::from_utf8_lossy(&ang.stderr));
+        assert!(
+            ang.status.success(),
+            "{}",
+            String::from_utf8_lossy(&ang.stderr)
+        );
         let a: Vec<serde_json::Value> = serde_json::from_slice(&ang.stdout).unwrap();
         let d = |k: usize| {
             direction(
