@@ -777,7 +777,7 @@ mod tests {
                 weights: weights(0.9, 1.3),
                 // Scaled temperatures: order one, as the calibration makes them.
                 dt: (0..n).map(|_| r.random_range(-1.5..1.5)).collect(),
-                ridge: if seed % 2 == 0 { 0.0 } else { 0.3 },
+                ridge: if seed.is_multiple_of(2) { 0.0 } else { 0.3 },
                 loss_scale: 0.0,
             },
             x,
