@@ -403,7 +403,7 @@ fn figure(path: &Path, vars: &[Variant], rows: &[Row]) -> Res<()> {
         "incal linear (least squares)",
         "incal linear (Cauchy loss)",
         "incal Gaussian terms or none*",
-        "incal any terms or none*",
+        "incal any terms or none, LS*",
         "incal auto: terms and loss*",
     ];
     let idx: Vec<usize> = pick
@@ -434,6 +434,7 @@ fn figure(path: &Path, vars: &[Variant], rows: &[Row]) -> Res<()> {
     chart
         .configure_mesh()
         .disable_x_mesh()
+        .max_light_lines(1)
         .x_labels(rows.len())
         .x_label_formatter(&|x| {
             let i = x.round();
