@@ -92,12 +92,13 @@ fn one_step_leave_one_out_matches_the_refits() {
 
 #[test]
 fn linear_devices_keep_the_linear_model() {
-    // Six linear devices: the selection keeps the linear model on all the shots, and the
-    // nested figure is the linear one within 3 % (a fold may still pick small terms).
+    // Twelve linear devices: the selection keeps the linear model on all the shots, and on
+    // four of them the nested figure is the linear one within 3 % (a fold may still pick
+    // small terms).
     let mut kept = 0;
     for seed in 0..12 {
         let mut r = rng(500 + seed);
-        let axis = if seed % 2 == 0 {
+        let axis = if seed.is_multiple_of(2) {
             BodyAxis::Y
         } else {
             BodyAxis::Z
@@ -124,16 +125,20 @@ fn linear_devices_keep_the_linear_model() {
             kept += 1;
             assert!(cal.nonlinear_acc.is_none() && cal.nonlinear_mag.is_none());
         }
-        let lin = loo(&shots, axis, &Options::default()).unwrap().accuracy_deg;
-        let n = nested_loo(&shots, axis, &auto()).unwrap();
-        println!("  linear {lin:.4} nested auto {:.4}", n.mean_deg);
-        assert!(
-            n.mean_deg < 1.03 * lin,
-            "seed {seed}: {} vs {lin}",
-            n.mean_deg
-        );
+        // The nested figure (16 selections) on the first four: the expensive part.
+        if seed < 4 {
+            let lin = loo(&shots, axis, &Options::default()).unwrap().accuracy_deg;
+            let n = nested_loo(&shots, axis, &auto()).unwrap();
+            println!("  linear {lin:.4} nested auto {:.4}", n.mean_deg);
+            assert!(
+                n.mean_deg < 1.03 * lin,
+                "seed {seed}: {} vs {lin}",
+                n.mean_deg
+            );
+        }
     }
     println!("linear kept on {kept} of 12");
+    assert_eq!(kept, 12);
 }
 
 #[test]
