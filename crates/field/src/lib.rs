@@ -8,16 +8,21 @@ pub mod error;
 mod evaluate;
 pub mod frame;
 mod joint;
+pub mod select;
+pub mod terms;
 
 pub use calibration::{
-    FieldCalibration, GroupDirection, MIN_FIELD_ANGLE_DEG, NonLinear, Options, SolveSummary, Stage,
-    Start, calibrate, calibrate_ungrouped, refine_from,
+    CAUCHY_C, FieldCalibration, FitLoss, GroupDirection, MIN_FIELD_ANGLE_DEG, NonLinear, Options,
+    SensorNoise, SolveSummary, Stage, Start, calibrate, calibrate_ungrouped, refine_from,
 };
 pub use error::{Error, Result};
-pub use evaluate::{
-    Evaluation, GroupSpread, LooReport, LooShot, NL_MIN_GAIN, OrderScore, evaluate, loo, loo_of,
-};
+pub use evaluate::{Evaluation, GroupSpread, LooReport, LooShot, evaluate, loo, loo_of};
 pub use frame::{Pointing, World};
+pub use select::{
+    CandidateScore, NestedFold, NestedLoo, SelectionReport, calibrate_candidate, effective_df,
+    held_out_error, nested_loo, noise_sigma, one_step_loo, select,
+};
+pub use terms::{Basis, Candidate, Family, SensorTerms, TermsSpec};
 
 /// The joint problem's Jacobian at a solution, with named columns, for an identifiability
 /// analysis (singular values, null directions by name).
