@@ -195,15 +195,9 @@ fn field_record(base: ShotsRecord, m: &ShotsMethod, shots: &Shots) -> ShotsRecor
         Ok(l) => l,
         Err(e) => return failed(e.to_string()),
     };
-    // The full-data calibration at the chosen order (the one the LOO refits start from).
-    let full_opts = match opts.nonlinear {
-        NonLinear::Auto { .. } if loo.order > 0 => {
-            opts.clone().nonlinear(NonLinear::Order(loo.order))
-        }
-        NonLinear::Auto { .. } => opts.clone().nonlinear(NonLinear::Off),
-        _ => opts.clone(),
-    };
-    let cal = match field::calibrate(&shots.shots, axis, &full_opts) {
+    // The full-data calibration (with `auto`, its own selection on all the shots; the
+    // LOO above is nested: each fold selected on its own training shots).
+    let cal = match field::calibrate(&shots.shots, axis, &opts) {
         Ok(c) => c,
         Err(e) => return failed(e.to_string()),
     };
@@ -238,7 +232,14 @@ fn field_record(base: ShotsRecord, m: &ShotsMethod, shots: &Shots) -> ShotsRecor
         uniformity: Some(ev.magnitude_uniformity),
         dip_std_deg: Some(ev.dip_std_deg),
         iterations: cal.solve.as_ref().map(|s| s.iterations),
-        order: Some(loo.order),
+        // a fixed model's odd order; with `auto`, 1 when the full-data selection chose
+        // non-linear terms, 0 when it kept the linear model
+        order: Some(match opts.nonlinear {
+            NonLinear::Auto { .. } => {
+                usize::from(cal.nonlinear_acc.is_some() || cal.nonlinear_mag.is_some())
+            }
+            _ => loo.order,
+        }),
         ..base
     }
 }
@@ -800,7 +801,9 @@ interval ({} resamples, fixed seed); `/ floor` the mean of the per-trial ratio t
 floor of the same trial, `/ joint` the same against the `{}` row, both paired, with \
 intervals; `worst / floor` the largest per-trial ratio; `spread` the in-sample group spread \
 (deg), `uniformity` the mean `||g|-1| + ||m|-1|`, `dip std` (deg), `its` the median \
-iterations of the full-data joint solve. `ok` counts trials whose full-data joint solve and \
+iterations of the full-data joint solve; `orders`, for a method with `nonlinear = \"auto\"`, \
+how many trials' full-data selection kept the linear model (`0`) or chose non-linear terms \
+(`1`) (its LOO is nested: every fold chose on its own training shots). `ok` counts trials whose full-data joint solve and \
 every leave-one-out refit converged; failed and non-converged trials are counted and \
 explained under the table, never averaged in.\n\n",
         if plan.cells.iter().any(|c| c.scenario.temperature.is_some()) {
