@@ -43,11 +43,19 @@ def _input(msg: str) -> Exception:
 
 
 def _column(values: List[str]) -> Any:
-    """A CSV column as int64, float64 (empty cells NaN) or an object array of str."""
+    """A CSV column as int64 (uint64 for seeds beyond it), float64 (empty cells NaN) or an
+    object array of str."""
     try:
-        return np.array([int(v) for v in values], dtype=np.int64)
+        ints = [int(v) for v in values]
     except ValueError:
-        pass
+        ints = None
+    if ints is not None:
+        for dtype in (np.int64, np.uint64):
+            try:
+                return np.array(ints, dtype=dtype)
+            except OverflowError:
+                pass
+        return np.array(ints, dtype=object)
     try:
         return np.array([float(v) if v != "" else np.nan for v in values], dtype=np.float64)
     except ValueError:

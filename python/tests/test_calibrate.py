@@ -9,7 +9,7 @@ import pytest
 
 import incal
 
-from .conftest import normalise
+from conftest import normalise
 
 
 def test_result_has_scipys_names(train: incal.StandData) -> None:
@@ -36,17 +36,17 @@ def test_result_is_frozen(train: incal.StandData) -> None:
         r.params.Kg = None  # type: ignore[misc]
 
 
-def test_params_are_row_major_as_in_the_file(train: incal.StandData) -> None:
+def test_params_are_row_major_as_in_the_file(train_az: incal.StandData) -> None:
     import json
 
-    r = incal.calibrate(train, objective="joint", param="full")
+    r = incal.calibrate(train_az, objective="joint", param="full", accept_degenerate=True)
     p = r.params
     assert p.kind == "sensor" and p.parameterisation == "full"
     assert p.Kg is not None and p.Kg.shape == (3, 3) and p.Og is not None and p.Og.shape == (3,)
     assert p.Km is not None and p.Om is not None
     doc = json.loads(r.to_json())["calibration"]
-    assert p.Kg.ravel().tolist() == doc["acc"]["k_row_major"]
-    assert p.Om.tolist() == doc["mag"]["o"]
+    assert p.Kg.tolist() == doc["acc"]["Kg_row_major"]
+    assert p.Om.tolist() == doc["mag"]["Om"]
     assert p.temperature is None
     assert r.covariance is None
 
@@ -110,8 +110,8 @@ def test_settings_reach_the_method(train: incal.StandData) -> None:
     assert "9" in r2.report["start"]
 
 
-def test_rbf_has_no_matrices(train: incal.StandData) -> None:
-    r = incal.calibrate(train, method="rbf", rbf_input="angles")
+def test_rbf_has_no_matrices(train_az: incal.StandData) -> None:
+    r = incal.calibrate(train_az, method="rbf", rbf_input="angles")
     assert r.params.kind == "rbf" and r.params.Kg is None
     assert r.identifiability is None
 

@@ -11,7 +11,7 @@ import pytest
 
 import incal
 
-from .conftest import normalise
+from conftest import normalise
 
 CASES: List[Dict[str, Any]] = [
     {"method": "trr", "objective": "tilt", "param": "symmetric"},
@@ -21,7 +21,7 @@ CASES: List[Dict[str, Any]] = [
     {"method": "vector"},
     {"method": "invariant"},
     {"method": "trr", "objective": "joint", "magnitude_weight": 1.0, "dip_weight": 1.0},
-    {"method": "trr", "objective": "tilt", "loss": "soft_l1", "f_scale_deg": 0.05},
+    {"method": "trr", "objective": "tilt", "loss": "soft-l1", "f_scale_deg": 0.05},
     {"method": "rbf", "rbf_input": "angles"},
 ]
 

@@ -35,12 +35,12 @@ def test_input_error_is_a_value_error() -> None:
         ({"g": np.zeros((12, 2))}, ["g:", "shape (N, 3)", "(12, 2)"]),
         ({"m": np.zeros(12)}, ["m:", "shape (N, 3)"]),
         ({"m": np.zeros((11, 3))}, ["m:", "11 readings", "12"]),
-        ({"g": np.full((12, 3), np.nan)}, ["g[0, 0]", "nan", "finite"]),
+        ({"g": np.full((12, 3), np.nan)}, ["g[0, 0]", "NaN", "finite"]),
         ({"m": np.full((12, 3), np.inf)}, ["m[0, 0]", "inf"]),
         ({"inc_deg": np.full(12, 200.0)}, ["inc_deg[0]", "200", "[0, 180]"]),
         ({"inc_deg": np.zeros(5)}, ["inc_deg:", "(12,)", "(5,)"]),
         ({"az_deg": np.full(12, 800.0)}, ["az_deg[0]", "800"]),
-        ({"az_deg": np.full(12, np.nan)}, ["az_deg[0]", "nan"]),
+        ({"az_deg": np.full(12, np.nan)}, ["az_deg[0]", "NaN"]),
         ({"tf_deg": np.full(12, np.inf)}, ["tf_deg[0]", "inf"]),
         ({"temp_c": np.full(12, -300.0)}, ["temp_c[0]", "-300"]),
         ({"g": "abc"}, ["g:", "float64"]),
@@ -85,9 +85,9 @@ def test_shots_are_checked() -> None:
 
 
 def test_settings_are_checked(train: incal.StandData) -> None:
-    with pytest.raises(incal.InputError, match="unknown key `rbf_input` for method `trr`"):
+    with pytest.raises(incal.InputError, match="unknown key `rbf_input`.*for method `trr`"):
         incal.calibrate(train, objective="tilt", rbf_input="angles")
-    with pytest.raises(incal.InputError, match="objective"):
+    with pytest.raises(incal.InputError, match="unknown variant `sideways`"):
         incal.calibrate(train, objective="sideways")
     with pytest.raises(incal.InputError, match="method"):
         incal.calibrate(train, method="magic")

@@ -7,7 +7,7 @@ from typing import List, Tuple
 
 import incal
 
-from .conftest import normalise
+from conftest import normalise
 
 
 def job(seed: int) -> Tuple[str, str]:
