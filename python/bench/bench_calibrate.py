@@ -1,7 +1,7 @@
 """What a Method I tilt calibration of 100 positions costs from Python, against the same
 fit in Rust and against scipy's least_squares on the same problem, in one process.
 
-    python python/bench/bench_calibrate.py [--repeat 2000] [--scipy-repeat 100]
+    python python/bench/bench_calibrate.py [--repeat 2000] [--rounds 15] [--scipy-repeat 100]
 
 - Rust: ``incal._incal.bench_fit`` runs the exact pipeline of ``incal.calibrate`` (settings
   table -> plan -> fit -> parameter file, identifiability on) ``repeat`` times in a Rust
@@ -10,7 +10,10 @@ fit in Rust and against scipy's least_squares on the same problem, in one proces
 - scipy: ``least_squares(method="trf")`` from the same start (Kg = 9.8 I, Og = 0), scipy's
   default tolerances and 2-point Jacobian, on the Method I tilt residuals in numpy.
 
-Medians of batches (wall time, time.perf_counter); the overhead is Python minus Rust.
+CPU time of the calling thread (time.thread_time: the fits run on it, and unlike the wall
+clock it does not count other processes' time on a shared machine); Rust and Python
+interleaved round by round, medians over rounds; the overhead is Python minus Rust. scipy
+is timed the same way (numpy's BLAS is single-threaded at these sizes).
 """
 from __future__ import annotations
 
@@ -26,32 +29,54 @@ from incal import _incal
 SETTINGS = {"objective": "tilt", "param": "symmetric"}
 
 
+# CPU seconds of this thread: every fit runs on the calling thread (the GIL released, no
+# other thread), and the CPU clock does not count the time other processes take the core
+# (the wall clock of a shared machine does)
+clock = time.thread_time
+
+
 def batches(f, repeat: int, n_batches: int = 9) -> float:  # type: ignore[no-untyped-def]
-    """Median over batches of the mean seconds per call of ``f``."""
+    """Median over batches of the mean CPU seconds per call of ``f``."""
     per = []
     for _ in range(n_batches):
-        t = time.perf_counter()
+        t = clock()
         for _ in range(repeat):
             f()
-        per.append((time.perf_counter() - t) / repeat)
+        per.append((clock() - t) / repeat)
     return statistics.median(per)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description="Python vs Rust vs scipy, Method I tilt, N = 100")
-    ap.add_argument("--repeat", type=int, default=2000)
+    ap.add_argument("--repeat", type=int, default=500)
     ap.add_argument("--scipy-repeat", type=int, default=100)
+    ap.add_argument("--rounds", type=int, default=15)
     a = ap.parse_args()
 
     data = incal.simulate(role="train", set="tilt", seed=7, positions=100)
     incal.calibrate(data, **SETTINGS)  # warm up
-    rust = statistics.median(
-        _incal.bench_fit(data, "trr", SETTINGS, a.repeat) for _ in range(9)
-    )
-    py = batches(lambda: incal.calibrate(data, **SETTINGS), a.repeat)
-    print(f"Rust, the same fit in a Rust loop:   {rust * 1e6:8.2f} us per fit")
+    # interleaved rounds (the machine's load moves both alike): per round the mean of
+    # `repeat` fits in a Rust loop, then of `repeat` calls from Python
+    rust_r, py_r, raw_r = [], [], []
+    for _ in range(a.rounds):
+        t = clock()
+        _incal.bench_fit(data, "trr", SETTINGS, a.repeat)
+        rust_r.append((clock() - t) / a.repeat)
+        t = clock()
+        for _ in range(a.repeat):
+            incal.calibrate(data, **SETTINGS)
+        py_r.append((clock() - t) / a.repeat)
+        t = clock()
+        for _ in range(a.repeat):
+            _incal.calibrate(data, "trr", SETTINGS)
+        raw_r.append((clock() - t) / a.repeat)
+    rust, py, raw = (statistics.median(v) for v in (rust_r, py_r, raw_r))
+    diffs = [p - r for p, r in zip(py_r, rust_r)]
+    print(f"Rust, the same fit in a Rust loop:   {rust * 1e6:8.2f} us per fit (median of {a.rounds} rounds of {a.repeat})")
     print(f"Python, incal.calibrate(...):         {py * 1e6:8.2f} us per call")
-    print(f"overhead of the Python call:          {(py - rust) * 1e6:8.2f} us")
+    print(f"  of which the native call alone:     {raw * 1e6:8.2f} us")
+    print(f"overhead of the Python call:          {(py - rust) * 1e6:8.2f} us "
+          f"(per round: median {statistics.median(diffs) * 1e6:.2f}, min {min(diffs) * 1e6:.2f} us)")
 
     try:
         from scipy.optimize import least_squares

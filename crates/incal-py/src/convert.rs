@@ -5,7 +5,7 @@ use crate::errors;
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyFloat, PyList, PyString};
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString};
 
 /// `obj` as a C-contiguous float64 array (numpy's conversion: lists, ints and float32 are
 /// accepted), with its shape; `name` names the argument in errors.
@@ -178,19 +178,26 @@ pub fn serde<'py>(py: Python<'py>, v: &impl serde::Serialize) -> PyResult<Bound<
 /// Python settings (`**settings`) as the keys of a `[[methods]]` table: bool, int, float,
 /// str, lists and dicts of them.
 pub fn toml_value(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
+    // casts first: a failed cast costs nothing, a failed extract builds an exception
+    if let Ok(s) = obj.cast::<PyString>() {
+        return Ok(toml::Value::String(s.to_cow()?.into_owned()));
+    }
     if let Ok(b) = obj.cast::<PyBool>() {
         return Ok(toml::Value::Boolean(b.is_true()));
     }
-    if let Ok(i) = obj.extract::<i64>() {
-        if obj.is_instance_of::<pyo3::types::PyInt>() {
-            return Ok(toml::Value::Integer(i));
-        }
+    if let Ok(i) = obj.cast::<PyInt>() {
+        return Ok(toml::Value::Integer(i.extract::<i64>()?));
+    }
+    if let Ok(f) = obj.cast::<PyFloat>() {
+        return Ok(toml::Value::Float(f.value()));
+    }
+    if obj.hasattr("__index__")? && !obj.hasattr("__len__")? {
+        // numpy integers
+        return Ok(toml::Value::Integer(obj.extract::<i64>()?));
     }
     if let Ok(f) = obj.extract::<f64>() {
+        // numpy floats and other numbers
         return Ok(toml::Value::Float(f));
-    }
-    if let Ok(s) = obj.extract::<String>() {
-        return Ok(toml::Value::String(s));
     }
     if let Ok(d) = obj.cast::<PyDict>() {
         let mut t = toml::Table::new();
