@@ -18,7 +18,6 @@ pub const PAPER_TOML: &str = include_str!("../../../experiments/paper.toml");
 /// The field experiment (`experiments/field.toml`), the default of `simulate_shots`.
 pub const FIELD_TOML: &str = include_str!("../../../experiments/field.toml");
 
-
 /// A plan from a file (`is_text = false`) or from TOML text, with the trials and seed
 /// overridden when given.
 fn plan_of(
@@ -139,9 +138,7 @@ pub fn simulate_shots(
     let shots = py
         .detach(|| scenario.shots(&sp.pattern, seed))
         .map_err(|e| errors::input(format!("simulating the shots: {}", errors::chain(&e))))?;
-    Ok(Shots {
-        shots: shots.shots,
-    })
+    Ok(Shots { shots: shots.shots })
 }
 
 /// Run `work` on its own thread while this one waits with the GIL released, checking for
@@ -195,8 +192,7 @@ impl<T: Trials> Trials for Stoppable<'_, T> {
         if self.stop.load(Ordering::Relaxed) {
             return Vec::new();
         }
-        self.inner
-            .run_trial(cell, trial, seed, buf, times, per_row)
+        self.inner.run_trial(cell, trial, seed, buf, times, per_row)
     }
 }
 

@@ -55,9 +55,7 @@ pub fn from_harness(e: &harness::Error) -> PyErr {
         | E::Parse { .. }
         | E::Invalid { .. }
         | E::Simulator { .. }
-        | E::Resume { .. } => {
-            input(chain(e))
-        }
+        | E::Resume { .. } => input(chain(e)),
         _ => calibration(chain(e)),
     }
 }

@@ -23,8 +23,8 @@ fn options(
     tol: Option<f64>,
     max_nfev: Option<usize>,
 ) -> PyResult<Options> {
-    let stage: Stage =
-        harness::shots_plan::parse_stage(stage).map_err(|e| errors::input(format!("stage: {e}")))?;
+    let stage: Stage = harness::shots_plan::parse_stage(stage)
+        .map_err(|e| errors::input(format!("stage: {e}")))?;
     let nl = harness::shots_plan::parse_nonlinear(nonlinear)
         .map_err(|e| errors::input(format!("nonlinear: {e}")))?;
     let order: TemperatureOrder = temperature
@@ -60,7 +60,9 @@ fn options(
     o.dip_deg = dip_deg;
     if let Some(t) = tol {
         if !(t.is_finite() && t > 0.0) {
-            return Err(errors::input(format!("tol is {t}: expected a positive number")));
+            return Err(errors::input(format!(
+                "tol is {t}: expected a positive number"
+            )));
         }
         o.tol = t;
     }
@@ -312,14 +314,11 @@ impl FieldFit {
     ) -> PyResult<Bound<'py, PyTuple>> {
         let shots = shots_arg(shots)?;
         let p = self.cal.angles(&shots.get().shots).map_err(field_err)?;
-        let col = |f: fn(&field::Pointing) -> f64| PyArray1::from_vec(py, p.iter().map(f).collect());
+        let col =
+            |f: fn(&field::Pointing) -> f64| PyArray1::from_vec(py, p.iter().map(f).collect());
         PyTuple::new(
             py,
-            [
-                col(|x| x.inc_deg),
-                col(|x| x.az_deg),
-                col(|x| x.tf_deg),
-            ],
+            [col(|x| x.inc_deg), col(|x| x.az_deg), col(|x| x.tf_deg)],
         )
     }
 
@@ -336,11 +335,7 @@ impl FieldFit {
     }
 
     /// Leave-one-out accuracy of this calibration on shots (each refit starts here).
-    fn loo<'py>(
-        &self,
-        py: Python<'py>,
-        shots: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyDict>> {
+    fn loo<'py>(&self, py: Python<'py>, shots: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
         let shots = shots_arg(shots)?;
         let s = &shots.get().shots;
         let stop = AtomicBool::new(false);

@@ -98,7 +98,8 @@ pub fn fit_stand(r: &Request<'_>, plan: &MethodPlan) -> Result<Fitted, Failure> 
 /// The CLI's exit status 2, as data: not converged, or fewer parameters determined than
 /// the known gauges allow.
 fn verdict(plan: &MethodPlan, r: &calib::FitReport) -> Option<(&'static str, String)> {
-    const ACCEPT: &str = "pass accept_degenerate=True to accept it (the exception's `result` holds the fit)";
+    const ACCEPT: &str =
+        "pass accept_degenerate=True to accept it (the exception's `result` holds the fit)";
     if !r.success() {
         return Some((
             "not_converged",
@@ -170,7 +171,9 @@ pub fn calibrate(
     identify: bool,
 ) -> PyResult<Fit> {
     let data = stand_arg(data, "data")?;
-    let az = azimuth_data.map(|a| stand_arg(a, "azimuth_data")).transpose()?;
+    let az = azimuth_data
+        .map(|a| stand_arg(a, "azimuth_data"))
+        .transpose()?;
     let table = table_of(method, settings)?;
     let req = Request {
         table,
@@ -344,7 +347,10 @@ impl Fit {
                     }
                 }
                 let doc = self.inner.file.to_document();
-                d.set_item("temperature", convert::serde(py, &doc.calibration.temperature)?)?;
+                d.set_item(
+                    "temperature",
+                    convert::serde(py, &doc.calibration.temperature)?,
+                )?;
             }
             Calibration::Rbf(_) => d.set_item("kind", "rbf")?,
         }
