@@ -57,26 +57,24 @@ def main() -> None:
     incal.calibrate(data, **SETTINGS)  # warm up
     # interleaved rounds (the machine's load moves both alike): per round the mean of
     # `repeat` fits in a Rust loop, then of `repeat` calls from Python
-    rust_r, py_r, raw_r = [], [], []
-    for _ in range(a.rounds):
-        t = clock()
-        _incal.bench_fit(data, "trr", SETTINGS, a.repeat)
-        rust_r.append((clock() - t) / a.repeat)
-        t = clock()
-        for _ in range(a.repeat):
-            incal.calibrate(data, **SETTINGS)
-        py_r.append((clock() - t) / a.repeat)
-        t = clock()
-        for _ in range(a.repeat):
-            _incal.calibrate(data, "trr", SETTINGS)
-        raw_r.append((clock() - t) / a.repeat)
-    rust, py, raw = (statistics.median(v) for v in (rust_r, py_r, raw_r))
-    diffs = [p - r for p, r in zip(py_r, rust_r)]
-    print(f"Rust, the same fit in a Rust loop:   {rust * 1e6:8.2f} us per fit (median of {a.rounds} rounds of {a.repeat})")
-    print(f"Python, incal.calibrate(...):         {py * 1e6:8.2f} us per call")
-    print(f"  of which the native call alone:     {raw * 1e6:8.2f} us")
-    print(f"overhead of the Python call:          {(py - rust) * 1e6:8.2f} us "
-          f"(per round: median {statistics.median(diffs) * 1e6:.2f}, min {min(diffs) * 1e6:.2f} us)")
+    for identify in (True, False):
+        rust_r, py_r = [], []
+        for _ in range(a.rounds):
+            t = clock()
+            _incal.bench_fit(data, "trr", SETTINGS, a.repeat, identify)
+            rust_r.append((clock() - t) / a.repeat)
+            t = clock()
+            for _ in range(a.repeat):
+                incal.calibrate(data, identify=identify, **SETTINGS)
+            py_r.append((clock() - t) / a.repeat)
+        rust, py = statistics.median(rust_r), statistics.median(py_r)
+        diffs = [p - r for p, r in zip(py_r, rust_r)]
+        print(f"identifiability {'on (the default, as the CLI)' if identify else 'off (identify=False)'}:")
+        print(f"  Rust, the same fit in a Rust loop:  {rust * 1e6:8.2f} us per fit (median of {a.rounds} rounds of {a.repeat})")
+        print(f"  Python, incal.calibrate(...):        {py * 1e6:8.2f} us per call")
+        print(f"  overhead of the Python call:         {(py - rust) * 1e6:8.2f} us "
+              f"(per round: median {statistics.median(diffs) * 1e6:.2f}, "
+              f"min {min(diffs) * 1e6:.2f}, max {max(diffs) * 1e6:.2f} us)")
 
     try:
         from scipy.optimize import least_squares
@@ -94,10 +92,11 @@ def main() -> None:
     res = least_squares(residuals, x0, method="trf")
     sp = batches(lambda: least_squares(residuals, x0, method="trf"), a.scipy_repeat, 5)
     fit = incal.calibrate(data, **SETTINGS)
+    py = batches(lambda: incal.calibrate(data, **SETTINGS), a.repeat)
     print(f"scipy least_squares(method='trf'):    {sp * 1e6:8.0f} us per solve "
           f"(cost {res.cost:.10e}, nfev {res.nfev})")
     print(f"incal cost {fit.cost:.10e} (relative difference {abs(fit.cost - res.cost) / res.cost:.1e})")
-    print(f"scipy / incal from Python:            {sp / py:8.1f}x")
+    print(f"scipy / incal.calibrate (identifiability on): {sp / py:6.1f}x")
 
 
 if __name__ == "__main__":

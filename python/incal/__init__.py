@@ -18,7 +18,16 @@ from typing import Any, Optional
 
 from . import _incal, field
 from ._errors import CalibrationError, IncalError, InputError, NotConverged, NotDetermined
-from ._experiment import RunResult, bound, read_table, run, simulate, simulate_shots
+from ._experiment import (
+    RunResult,
+    SurveyResult,
+    bound,
+    read_table,
+    run,
+    simulate,
+    simulate_shots,
+    survey,
+)
 from ._result import CalibrationResult, Evaluation, Params, load
 from ._types import Angles, Direction, ErrorStats, Identifiability
 
@@ -39,6 +48,7 @@ def calibrate(
     dip_deg: float = 60.0,
     drop_near_vertical: bool = False,
     accept_degenerate: bool = False,
+    identify: bool = True,
     **settings: Any,
 ) -> CalibrationResult:
     """Calibrate on stand data (``incal calibrate``).
@@ -61,10 +71,12 @@ def calibrate(
     A fit that did not converge raises :class:`NotConverged`, one whose data leave more
     undetermined than the method's known gauges :class:`NotDetermined` (the CLI's exit
     status 2; the exception's ``result`` holds the fit), unless ``accept_degenerate``.
+    ``identify=False`` skips the identifiability report (an SVD; ``result.identifiability``
+    is then None and only convergence is judged), as the Monte-Carlo runner does.
     The GIL is released during the fit: threads may calibrate concurrently.
     """
     fit = _incal.calibrate(
-        data, method, settings, azimuth_data, field_b, dip_deg, drop_near_vertical
+        data, method, settings, azimuth_data, field_b, dip_deg, drop_near_vertical, identify
     )
     result = CalibrationResult(fit)
     rejection = fit.rejection
@@ -92,6 +104,7 @@ __all__ = [
     "RunResult",
     "Shots",
     "StandData",
+    "SurveyResult",
     "bound",
     "calibrate",
     "field",
@@ -102,4 +115,5 @@ __all__ = [
     "run",
     "simulate",
     "simulate_shots",
+    "survey",
 ]

@@ -201,3 +201,50 @@ def bound(
     for i, n in enumerate(names[3:], start=3):
         cols[n] = np.array([np.nan if r[i] is None else r[i] for r in rows], dtype=np.float64)
     return _frame(cols, as_frame)
+
+
+@dataclass(frozen=True)
+class SurveyResult:
+    """The position uncertainty of a well (``incal survey``): ``summary`` at TD (tool
+    model, stations, MD, ``semi_axes_hla_m``, ``principal_semi_axes_m``,
+    ``horizontal_ellipse``, the largest ``contributors``, ...; the survey's
+    ``summary.json``), and ``tables``: every CSV file the survey wrote (``stations``: per
+    station MD, north, east, TVD and the NEV and HLA covariances in m^2; ``sources``: per
+    station and error source), by file name without ``.csv``."""
+
+    summary: Dict[str, Any]
+    tables: Dict[str, Table]
+    out: Optional[str]
+
+
+def survey(
+    trajectory: PathLike,
+    site: PathLike,
+    tool_model: Optional[PathLike] = None,
+    params: Optional[PathLike] = None,
+    sigma: float = 1.0,
+    out: Optional[PathLike] = None,
+    as_frame: Optional[bool] = None,
+) -> SurveyResult:
+    """Wellbore position uncertainty along a trajectory (``incal survey``): minimum
+    curvature positions and the ISCWSA MWD Rev5 error model (or ``tool_model``, a TOML or
+    JSON file), with a calibration's covariance file (``params``) replacing its sensor
+    terms; semi-axes at ``sigma`` standard deviations. ``trajectory``: CSV
+    ``md,inc_deg,az_deg[,tvd,toolface_deg]``; ``site``: the site TOML (gravity, field, dip,
+    declination, convergence, azimuth reference, depth unit). ``out``: a folder for the
+    files (default a temporary one, removed after reading)."""
+    opt = None if tool_model is None else os.fspath(tool_model)
+    par = None if params is None else os.fspath(params)
+    with tempfile.TemporaryDirectory(prefix="incal-survey-") as tmp:
+        folder = os.fspath(out) if out is not None else tmp
+        summary = _incal.survey(
+            os.fspath(trajectory), os.fspath(site), folder, opt, par, float(sigma)
+        )
+        tables = {
+            name[:-4]: read_table(os.path.join(folder, name), as_frame)
+            for name in sorted(os.listdir(folder))
+            if name.endswith(".csv")
+        }
+    return SurveyResult(
+        summary=summary, tables=tables, out=None if out is None else os.fspath(out)
+    )

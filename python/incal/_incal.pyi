@@ -149,6 +149,14 @@ def bound(
 ) -> List[
     Tuple[int, str, str, Optional[float], Optional[float], Optional[float], Optional[float]]
 ]: ...
+def survey(
+    trajectory: str,
+    site: str,
+    out: str,
+    tool_model: Optional[str] = None,
+    params: Optional[str] = None,
+    sigma: float = 1.0,
+) -> Dict[str, Any]: ...
 def field_calibrate(
     shots: Shots,
     axis: str,

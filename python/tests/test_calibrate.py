@@ -146,3 +146,10 @@ def test_drop_near_vertical(train: incal.StandData) -> None:
         incal.calibrate(train, objective="joint")
     r = incal.calibrate(train, objective="joint", drop_near_vertical=True)
     assert any("dropped" in w for w in r.warnings)
+
+
+def test_identify_false_skips_the_report(train: incal.StandData) -> None:
+    a = incal.calibrate(train, objective="tilt", identify=False)
+    b = incal.calibrate(train, objective="tilt")
+    assert a.identifiability is None and b.identifiability is not None
+    assert a.cost == b.cost and a.x.tolist() == b.x.tolist()

@@ -126,3 +126,25 @@ def test_field_calibration_and_loo() -> None:
 def test_field_on_a_stand_through_calibrate(train: incal.StandData) -> None:
     r = incal.calibrate(train, method="field", accept_degenerate=True)
     assert r.params.Km is not None
+
+
+SITE = (
+    "latitude_deg = 60\ng_m_s2 = 9.80665\nb_nt = 50000\ndip_deg = 72\n"
+    'declination_deg = -4\nconvergence_deg = 0\ndepth_unit = "m"\nazimuth_reference = "true"\n'
+)
+
+
+def test_survey(tmp: Path) -> None:
+    src = REPO / "crates" / "survey" / "tests" / "data" / "well1_wellpath.csv"
+    (tmp / "site.toml").write_text(SITE)
+    s = incal.survey(src, tmp / "site.toml", as_frame=False)
+    assert s.summary["stations"] == 268
+    assert abs(s.summary["semi_axes_hla_m"][1] - 95.258) < 1e-3
+    assert len(s.tables["stations"]["md"]) == 268
+    s3 = incal.survey(src, tmp / "site.toml", sigma=3.0, out=tmp / "o", as_frame=False)
+    assert abs(s3.summary["semi_axes_hla_m"][1] - 3 * s.summary["semi_axes_hla_m"][1]) < 1e-9
+    assert (tmp / "o" / "summary.json").exists()
+    with pytest.raises(incal.InputError, match="sigma"):
+        incal.survey(src, tmp / "site.toml", sigma=-1.0)
+    with pytest.raises(incal.InputError, match="nope.toml"):
+        incal.survey(src, tmp / "nope.toml")

@@ -313,3 +313,31 @@ pub fn bound(
     })?
     .map_err(|e| errors::from_harness(&e))
 }
+
+/// The position uncertainty of a well (the native call behind ``incal.survey``;
+/// ``incal survey``): writes the survey's files into `out` and returns its summary at TD.
+#[pyfunction]
+#[pyo3(signature = (trajectory, site, out, tool_model = None, params = None, sigma = 1.0))]
+pub fn survey<'py>(
+    py: Python<'py>,
+    trajectory: PathBuf,
+    site: PathBuf,
+    out: PathBuf,
+    tool_model: Option<PathBuf>,
+    params: Option<PathBuf>,
+    sigma: f64,
+) -> PyResult<Bound<'py, PyAny>> {
+    let opts = ::survey::SurveyOptions {
+        trajectory,
+        site,
+        tool_model,
+        params,
+        sigma,
+        out,
+    };
+    let stop = AtomicBool::new(false);
+    // every survey error is about its files or their values (named in the text)
+    let summary = interruptible(py, &stop, || ::survey::run(&opts))?
+        .map_err(|e| errors::input(errors::chain(&e)))?;
+    crate::convert::serde(py, &summary)
+}

@@ -25,6 +25,7 @@ fn _incal(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(engine::simulate_shots, m)?)?;
     m.add_function(wrap_pyfunction!(engine::run, m)?)?;
     m.add_function(wrap_pyfunction!(engine::bound, m)?)?;
+    m.add_function(wrap_pyfunction!(engine::survey, m)?)?;
     m.add_function(wrap_pyfunction!(field_py::field_calibrate, m)?)?;
     m.add_function(wrap_pyfunction!(field_py::field_loo, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
