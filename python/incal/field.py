@@ -228,7 +228,8 @@ def calibrate(
 ) -> FieldResult:
     """Calibrate a device from its shots alone (``incal calibrate-field``): ellipsoid per
     sensor, alignment from the constant dip, pointing axis from the same-direction groups,
-    joint refinement. The GIL is released (Ctrl-C stops a ``nonlinear="auto"`` choice)."""
+    joint refinement. The GIL is released; a Ctrl-C during the call raises
+    KeyboardInterrupt when the calibration returns (milliseconds: it is not cut short)."""
     s, n, t = _settings(stage, nonlinear, temperature)
     return FieldResult(
         _incal.field_calibrate(shots, str(axis), s, n, dip_deg, t, t0_c, tol, max_nfev)
@@ -249,7 +250,7 @@ def loo(
 ) -> LooResult:
     """Leave-one-out accuracy of a field calibration of ``shots`` (``incal loo``): each
     grouped shot held out and the device recalibrated on the rest. The GIL is released;
-    Ctrl-C stops it."""
+    a Ctrl-C during the call raises KeyboardInterrupt when it returns (it is not cut short)."""
     s, n, t = _settings(stage, nonlinear, temperature)
     return _loo(_incal.field_loo(shots, str(axis), s, n, dip_deg, t, t0_c, tol, max_nfev))
 
