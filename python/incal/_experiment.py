@@ -186,7 +186,8 @@ def bound(
     averaged over ``trials`` simulated stands (vector model, dip known, symmetric
     parameterisation; stand attitudes known, or the toolface free where the data set says
     so). Columns ``cell``, ``cell_description``, ``data``, ``inc_clean_deg``,
-    ``inc_noisy_deg``, ``az_clean_deg``, ``az_noisy_deg`` (NaN: no finite bound)."""
+    ``inc_noisy_deg``, ``az_clean_deg``, ``az_noisy_deg`` (NaN: no finite bound). The GIL
+    is released; Ctrl-C stops it after the cell being computed."""
     if trials < 1:
         raise _input(f"trials: {trials}: expected at least 1")
     src, is_text = source_of(experiment)
@@ -232,7 +233,8 @@ def survey(
     terms; semi-axes at ``sigma`` standard deviations. ``trajectory``: CSV
     ``md,inc_deg,az_deg[,tvd,toolface_deg]``; ``site``: the site TOML (gravity, field, dip,
     declination, convergence, azimuth reference, depth unit). ``out``: a folder for the
-    files (default a temporary one, removed after reading)."""
+    files (default a temporary one, removed after reading). The GIL is released; a
+    Ctrl-C raises KeyboardInterrupt when the survey returns."""
     opt = None if tool_model is None else os.fspath(tool_model)
     par = None if params is None else os.fspath(params)
     with tempfile.TemporaryDirectory(prefix="incal-survey-") as tmp:

@@ -47,7 +47,8 @@ pub struct Request<'a> {
     pub drop_near_vertical: bool,
 }
 
-/// The method of a `[[methods]]` table (`at` names it in errors).
+/// The method of a `[[methods]]` table (errors name it `calibrate()`, as the CLI names
+/// its flags).
 pub fn plan_of(table: toml::Table) -> Result<MethodPlan, Failure> {
     MethodPlan::from_table(table, "calibrate()").map_err(Failure::Input)
 }
