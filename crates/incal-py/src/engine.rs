@@ -35,6 +35,17 @@ fn plan_of(
         .map_err(|e| errors::from_harness(&e))
 }
 
+/// The plan of an embedded default experiment, without its `[well]` (whose files are named
+/// relative to the experiment file, which an installed package does not have; simulating
+/// a stand or computing its bound does not need the well).
+fn default_plan(text: &str, trials: Option<usize>) -> PyResult<Plan> {
+    let mut doc: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+        errors::calibration(format!("the default experiment: {e}"))
+    })?;
+    doc.remove("well");
+    plan_of(&doc.to_string(), true, trials, None)
+}
+
 fn parse_role(s: &str) -> PyResult<Role> {
     match s {
         "train" => Ok(Role::Train),
@@ -72,7 +83,7 @@ pub fn simulate(
     let (role, set) = (parse_role(role)?, parse_set(set)?);
     let plan = match source {
         Some(s) => plan_of(s, is_text, None, None)?,
-        None => plan_of(PAPER_TOML, true, None, None)?,
+        None => default_plan(PAPER_TOML, None)?,
     };
     let n = positions.unwrap_or(match role {
         Role::Train => plan.scenario.train_positions,
@@ -121,7 +132,7 @@ pub fn simulate_shots(
 ) -> PyResult<Shots> {
     let plan = match source {
         Some(s) => plan_of(s, is_text, None, None)?,
-        None => plan_of(FIELD_TOML, true, None, None)?,
+        None => default_plan(FIELD_TOML, None)?,
     };
     let Some(sp) = plan.shots() else {
         return Err(errors::input(format!(
@@ -288,7 +299,7 @@ pub fn bound(
 > {
     let plan = match source {
         Some(s) => plan_of(s, is_text, Some(trials), None)?,
-        None => plan_of(PAPER_TOML, true, Some(trials), None)?,
+        None => default_plan(PAPER_TOML, Some(trials))?,
     };
     let stop = AtomicBool::new(false);
     interruptible(py, &stop, || {
