@@ -4,6 +4,7 @@
 
 use crate::error::{Error, Result};
 pub use crate::shots_plan::ShotsPlan;
+use crate::well::WellSpec;
 use calib::{MethodSpec, Site};
 use serde::{Deserialize, Serialize};
 use simulator::{Scenario, ShotsPattern};
@@ -320,6 +321,8 @@ struct Document {
     methods: Vec<toml::Table>,
     #[serde(default)]
     sweep: Option<Sweep>,
+    #[serde(default)]
+    well: Option<WellSpec>,
 }
 
 /// The kind of trial an experiment runs, as the `kind` key names it.
@@ -368,6 +371,9 @@ pub struct Plan {
     /// What a trial simulates and scores: a stand (the `methods` above) or a device's
     /// shots (its own methods and references).
     pub kind: Kind,
+    /// The well along which each calibration's position error at TD is measured
+    /// (`[well]`, stand experiments; crate::well).
+    pub well: Option<WellSpec>,
     /// The cells (derived from the scenario and the sweep).
     #[serde(skip)]
     pub cells: Vec<Cell>,
@@ -428,6 +434,7 @@ impl PlanBuilder {
                 stand: None,
                 methods: Vec::new(),
                 sweep: None,
+                well: None,
             },
             source: "command line".into(),
         }
@@ -473,6 +480,7 @@ impl PlanBuilder {
                 d.trials
             )));
         }
+        check_name(&d.name).map_err(&invalid)?;
         let kind = d.kind();
         if kind == KindName::Stand {
             for (key, given) in [("[shots]", d.shots.is_some()), ("stand", d.stand.is_some())] {
@@ -530,6 +538,14 @@ impl PlanBuilder {
                 )
             }
         };
+        if let Some(w) = &d.well {
+            if !matches!(kind, Kind::Stand) {
+                return Err(invalid(
+                    "[well] belongs to a stand experiment: a shots experiment scores directions, not a well".into(),
+                ));
+            }
+            crate::well::Well::load(w, &self.source)?;
+        }
         Ok(Plan {
             name: d.name.clone(),
             description: d.description.clone(),
@@ -539,9 +555,30 @@ impl PlanBuilder {
             methods,
             sweep: d.sweep.clone(),
             kind,
+            well: d.well.clone(),
             cells,
             source: self.source,
         })
+    }
+}
+
+/// An experiment's `name` names its results folder (`results/NAME`): one path component
+/// of letters, digits, `_`, `-` and `.`, not `.` or `..`.
+pub fn check_name(name: &str) -> std::result::Result<(), String> {
+    let ok = !name.is_empty()
+        && name != "."
+        && name != ".."
+        && name.len() <= 100
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'));
+    if ok {
+        Ok(())
+    } else {
+        Err(format!(
+            "name = {:?}: expected one folder name of letters, digits, `_`, `-` and `.` (it names the results folder results/NAME), at most 100 characters",
+            name.chars().take(60).collect::<String>()
+        ))
     }
 }
 
@@ -564,6 +601,30 @@ fn stand_methods(
     }
     for cell in cells {
         for (i, m) in methods.iter().enumerate() {
+            let order = m.spec.temperature();
+            let needed_t = match order {
+                model::TemperatureOrder::None => 0,
+                model::TemperatureOrder::Linear => 2,
+                model::TemperatureOrder::Quadratic => 3,
+            };
+            let distinct = cell.scenario.temperature.as_ref().map_or(0, |t| {
+                if t.range_c[0] == t.range_c[1] {
+                    1
+                } else {
+                    t.steps.unwrap_or(usize::MAX)
+                }
+            });
+            if distinct < needed_t {
+                return Err(format!(
+                    "{}: methods[{i}] ({}) fits {order} temperature terms, which need at least {needed_t} distinct temperatures, but the scenario gives {}: set scenario.temperature (range_c, steps) or temperature = \"none\"",
+                    cell.describe(),
+                    m.label,
+                    match distinct {
+                        0 => "none (no [scenario.temperature])".to_string(),
+                        n => n.to_string(),
+                    }
+                ));
+            }
             let needed = m.spec.min_positions();
             if cell.scenario.train_positions < needed {
                 return Err(format!(
@@ -605,9 +666,10 @@ impl Plan {
         );
         // a stand plan's key is unchanged from before there were two kinds, so its resume
         // states stay valid
-        let json = match &self.kind {
-            Kind::Stand => serde_json::to_string(&key),
-            Kind::Shots(s) => serde_json::to_string(&(key, s)),
+        let json = match (&self.kind, &self.well) {
+            (Kind::Stand, None) => serde_json::to_string(&key),
+            (Kind::Stand, Some(w)) => serde_json::to_string(&(key, w)),
+            (Kind::Shots(s), _) => serde_json::to_string(&(key, s)),
         }
         .unwrap_or_default();
         crate::stats::fnv1a(json.as_bytes())
@@ -755,6 +817,16 @@ fn cells(
         }
         if axis.values.is_empty() {
             return Err(format!("sweep.axes[{a}] ({}) has no values", axis.label()));
+        }
+        if let Some(p) = &axis.plot_values
+            && p.len() != axis.values.len()
+        {
+            return Err(format!(
+                "sweep.axes[{a}] ({}): plot_values has {} entries, values has {}: give one plotted number per value",
+                axis.label(),
+                p.len(),
+                axis.values.len()
+            ));
         }
         if base_shots.is_none()
             && let Some(k) = keys.iter().find(|k| k.starts_with("shots."))

@@ -186,3 +186,71 @@ fn many_records_are_written_as_one_writer_would() {
         many
     );
 }
+
+/// A plan with a `[well]` records each sensor-model method's position error at TD (and a
+/// tilt-only method none: it has no azimuth); a missing trajectory is an error naming the
+/// file, before any trial runs.
+#[test]
+fn a_well_gives_every_trial_a_position_error_at_td() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments");
+    let source = dir.join("well_test.toml").display().to_string();
+    let text = "name = \"w\"\ntrials = 3\n[well]\ntrajectory = \"wells/well1.csv\"\nsite = \"wells/well1_site.toml\"\n[scenario]\ntrain_positions = 30\ntest_positions = 8\n[[methods]]\nmethod = \"trr\"\nobjective = \"tilt\"\n[[methods]]\nmethod = \"vector\"\n";
+    let plan = Plan::from_toml(text, &source).unwrap();
+    let run = harness::run(&plan, &RunOptions::default()).unwrap();
+    for r in &run.records {
+        let td = [r.td_hs_m, r.td_lat_m, r.td_ah_m, r.td_3d_m];
+        if r.method.contains("tilt") {
+            assert!(td.iter().all(Option::is_none), "{r:?}");
+        } else {
+            let [h, l, a, d] = td.map(|x| x.unwrap());
+            // the 3-D distance is the norm of the three axes (an orthonormal frame)
+            assert!(((h * h + l * l + a * a).sqrt() - d).abs() <= 1e-9 * d.max(1.0));
+            assert!(d > 0.0 && d < 100.0, "{r:?}");
+        }
+    }
+    let bad = text.replace("wells/well1.csv", "wells/nowhere.csv");
+    let e = Plan::from_toml(&bad, &source).unwrap_err().to_string();
+    assert!(e.contains("nowhere.csv"), "{e}");
+}
+
+/// Plans that used to run and report numbers that cannot be true are refused when read,
+/// each naming its key: a vertical field (no azimuth exists), plot values that do not
+/// match the values, a temperature fit of a stand at one temperature.
+#[test]
+fn plans_whose_results_cannot_be_true_are_refused_naming_the_key() {
+    let base = "name = \"t\"\ntrials = 2\n[scenario]\ntrain_positions = 20\ntest_positions = 8\n";
+    let method = "[[methods]]\nmethod = \"trr\"\nobjective = \"tilt\"\n";
+    let e = Plan::from_toml(
+        &format!(
+            "{}{method}",
+            base.replace("[scenario]\n", "[scenario]\ndip_deg = 90.0\n")
+        ),
+        "t.toml",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("scenario.dip_deg") && e.contains("no horizontal component"),
+        "{e}"
+    );
+    let sweep = "[sweep]\n[[sweep.axes]]\nkey = \"noise.sigma_g\"\nvalues = [0.001, 0.01, 0.1]\nplot_values = [1.0, 2.0]\n";
+    let e = Plan::from_toml(&format!("{base}{method}{sweep}"), "t.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("plot_values has 2 entries, values has 3"), "{e}");
+    let temp = "[[methods]]\nmethod = \"trr\"\nobjective = \"tilt\"\ntemperature = \"linear\"\n";
+    let one = "[scenario.temperature]\nrange_c = [25.0, 25.0]\nreference_c = 25.0\n";
+    let e = Plan::from_toml(&format!("{base}{one}{temp}"), "t.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("at least 2 distinct temperatures") && e.contains("gives 1"),
+        "{e}"
+    );
+    let e = Plan::from_toml(&format!("{base}{temp}"), "t.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no [scenario.temperature]"), "{e}");
+    let two = "[scenario.temperature]\nrange_c = [25.0, 150.0]\nreference_c = 25.0\nsteps = 2\n";
+    Plan::from_toml(&format!("{base}{two}{temp}"), "t.toml").unwrap();
+}
