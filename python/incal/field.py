@@ -38,7 +38,8 @@ class LooResult:
     rest of its group. ``accuracy_deg`` is the mean over grouped shots (the figure DistoX
     users quote), ``rms_deg``, ``max_deg``; per held-out shot ``index``, ``group``,
     ``error_deg``; ``unconverged`` refits that stopped on their budget; ``order`` the
-    non-linear order used and ``tried`` the (order, accuracy) pairs of ``nonlinear="auto"``.
+    non-linear order used and ``nested`` (``nonlinear="auto"``: the field crate's nested
+    leave-one-out, the selection repeated without each held-out shot, as a dict) or None.
     """
 
     accuracy_deg: float
@@ -51,7 +52,7 @@ class LooResult:
     iterations: int
     stage: str
     order: int
-    tried: Tuple[Tuple[int, float], ...]
+    nested: Optional[Dict[str, Any]]
 
 
 def _loo(d: Dict[str, Any]) -> LooResult:
@@ -66,7 +67,7 @@ def _loo(d: Dict[str, Any]) -> LooResult:
         iterations=int(d["iterations"]),
         stage=str(d["stage"]),
         order=int(d["order"]),
-        tried=tuple((int(o), float(a)) for o, a in d["tried"]),
+        nested=d["nested"],
     )
 
 
@@ -93,7 +94,7 @@ class FieldResult:
     have mean norm 1), ``pointing_axis`` (unit body vector), ``axis``,
     ``axis_misalignment_deg``, ``dip_deg``, ``stage``, ``groups``, ``solve`` (the joint
     refinement's account, or None), ``success`` (the joint refinement converged; True for
-    the earlier stages), ``chosen_order`` (``nonlinear="auto"``).
+    the earlier stages), ``selection`` (how ``nonlinear="auto"`` chose its terms).
     """
 
     __slots__ = ("_fit",)
@@ -150,9 +151,11 @@ class FieldResult:
         return self._fit.stage
 
     @property
-    def chosen_order(self) -> Optional[int]:
-        """The non-linear order chosen by leave-one-out (``nonlinear="auto"``), else None."""
-        return self._fit.chosen_order
+    def selection(self) -> Optional[Dict[str, Any]]:
+        """How ``nonlinear="auto"`` chose the non-linear terms (the field crate's selection
+        report: the candidates' scores and the chosen one), else None."""
+        s: Optional[Dict[str, Any]] = self._fit.selection()
+        return s
 
     @property
     def groups(self) -> Tuple[GroupDirection, ...]:

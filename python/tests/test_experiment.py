@@ -120,7 +120,7 @@ def test_field_calibration_and_loo() -> None:
     assert "FieldResult(axis='z'" in repr(cal)
     assert "acc" in cal.to_dict()
     auto = incal.field.calibrate(shots, axis="z", nonlinear="auto")
-    assert auto.chosen_order in (0, 1, 2)
+    assert auto.selection is not None and cal.selection is None
 
 
 def test_field_on_a_stand_through_calibrate(train: incal.StandData) -> None:

@@ -99,7 +99,6 @@ fn field_err(e: field::Error) -> PyErr {
 pub struct FieldFit {
     pub cal: FieldCalibration,
     pub opts: Options,
-    pub chosen_order: Option<usize>,
 }
 
 /// Calibrate shots (the native call behind ``incal.field.calibrate``); the GIL is released.
@@ -123,28 +122,9 @@ pub fn field_calibrate(
     let opts = options(stage, nonlinear, dip_deg, temperature, t0_c, tol, max_nfev)?;
     let s = &shots.get().shots;
     let stop = AtomicBool::new(false);
-    interruptible(py, &stop, || {
-        // `auto` is a choice by leave-one-out, then the calibration at the chosen order
-        let (opts, chosen) = match opts.nonlinear {
-            NonLinear::Auto { .. } => {
-                let l = field::loo(s, axis, &opts)?;
-                let o = if l.order == 0 {
-                    NonLinear::Off
-                } else {
-                    NonLinear::Order(l.order)
-                };
-                (opts.clone().nonlinear(o), Some(l.order))
-            }
-            _ => (opts.clone(), None),
-        };
-        let cal = field::calibrate(s, axis, &opts)?;
-        Ok(FieldFit {
-            cal,
-            opts,
-            chosen_order: chosen,
-        })
-    })?
-    .map_err(field_err)
+    // `auto` is chosen inside the calibration (field::select)
+    let cal = interruptible(py, &stop, || field::calibrate(s, axis, &opts))?.map_err(field_err)?;
+    Ok(FieldFit { cal, opts })
 }
 
 fn loo_dict<'py>(py: Python<'py>, l: &field::LooReport) -> PyResult<Bound<'py, PyDict>> {
@@ -168,13 +148,7 @@ fn loo_dict<'py>(py: Python<'py>, l: &field::LooReport) -> PyResult<Bound<'py, P
     d.set_item("iterations", l.iterations)?;
     d.set_item("stage", harness::shots_plan::stage_name(l.stage))?;
     d.set_item("order", l.order)?;
-    d.set_item(
-        "tried",
-        l.tried
-            .iter()
-            .map(|t| (t.order, t.accuracy_deg))
-            .collect::<Vec<_>>(),
-    )?;
+    d.set_item("nested", convert::serde(py, &l.nested)?)?;
     Ok(d)
 }
 
@@ -264,10 +238,10 @@ impl FieldFit {
         harness::shots_plan::stage_name(self.cal.stage)
     }
 
-    /// The non-linear order chosen by leave-one-out (``nonlinear="auto"``), else None.
-    #[getter]
-    fn chosen_order(&self) -> Option<usize> {
-        self.chosen_order
+    /// How ``nonlinear="auto"`` chose the non-linear terms (the field crate's selection
+    /// report as a dict), else None.
+    fn selection<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        convert::serde(py, &self.cal.selection)
     }
 
     /// The groups' fitted directions: a list of (id, shots, inc_deg, az_deg).
