@@ -27,16 +27,11 @@ use model::{BodyAxis, Observation, Parameterisation, SensorErrors, Shot};
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use std::time::Instant;
 
-/// Default angle within which two stand positions' reference directions count as one
-/// target, degrees: a stand repeats a setting to about 0.01 deg, so 0.05 deg joins repeats
-/// and keeps any two distinct settings of a stand (steps of a degree or more) apart.
-pub const DEFAULT_GROUP_TOL_DEG: f64 = 0.05;
-
 /// The reference-free calibration as a [`Method`] on stand data.
 #[derive(Debug, Clone)]
 pub struct FieldMethod {
     /// How far the calibration goes.
-    pub stage: crate::spec::FieldStage,
+    pub stage: field::Stage,
     /// Use the site's dip (`true`) or estimate it (`false`, the reference-free default).
     pub known_dip: bool,
     /// The site's dip, degrees (used when `known_dip`).
@@ -114,7 +109,7 @@ fn to_probe_axis(p: &Vector3<f64>) -> Matrix3<f64> {
 impl FieldMethod {
     fn options(&self) -> field::Options {
         let mut o = field::Options::default()
-            .stage(self.stage.into())
+            .stage(self.stage)
             .dip_deg(self.known_dip.then_some(self.dip_deg))
             .temperature(self.temperature);
         if let Some(t) = self.tol {
@@ -280,7 +275,7 @@ impl Method for FieldMethod {
                 parameterisation: Parameterisation::Full.name().into(),
                 start: format!(
                     "ellipsoid fit per sensor, the rotation between the sensors from the dip{}",
-                    if groups > 0 && self.stage != crate::spec::FieldStage::Ellipsoid {
+                    if groups > 0 && self.stage != field::Stage::Ellipsoid {
                         ", the probe axis from the groups"
                     } else {
                         ""

@@ -452,8 +452,13 @@ impl From<field::Stage> for FieldStage {
     }
 }
 
+/// Default angle within which two stand positions' reference directions count as one
+/// target, degrees: a stand repeats a setting to about 0.01 deg, so 0.05 deg joins repeats
+/// and keeps any two distinct settings of a stand (steps of a degree or more) apart.
+pub const DEFAULT_GROUP_TOL_DEG: f64 = 0.05;
+
 fn default_group_tol_deg() -> f64 {
-    crate::field_method::DEFAULT_GROUP_TOL_DEG
+    DEFAULT_GROUP_TOL_DEG
 }
 
 /// Reference-free calibration settings (`method = "field"`): the stand's readings fitted
@@ -941,7 +946,7 @@ impl MethodSpec {
                 }))
             }
             Self::Field(s) => Ok(Box::new(crate::field_method::FieldMethod {
-                stage: s.stage,
+                stage: s.stage.into(),
                 known_dip: s.known_dip,
                 dip_deg: site.dip_deg,
                 b: site.b,

@@ -33,6 +33,17 @@ pub enum Stage {
     Joint,
 }
 
+impl Stage {
+    /// Its name in files and flags: `ellipsoid`, `aligned` or `joint`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Ellipsoid => "ellipsoid",
+            Self::Aligned => "aligned",
+            Self::Joint => "joint",
+        }
+    }
+}
+
 /// Optional non-linear terms per raw axis of each sensor (see [`crate::terms`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -286,7 +297,7 @@ pub struct FieldCalibration {
     /// The candidate model fitted (linear, or a family with its shrinkage).
     pub candidate: Candidate,
     /// With [`NonLinear::Auto`]: how the candidate was chosen.
-    pub selection: Option<crate::select::SelectionReport>,
+    pub selection: Option<SelectionReport>,
     /// The pointing axis, a unit body-frame vector.
     pub pointing_axis: Vector3<f64>,
     /// The dip (known or estimated), degrees.
@@ -404,20 +415,6 @@ fn temperatures(
     Ok((t0, t.iter().map(|x| x - t0).collect()))
 }
 
-/// Calibrate a device from reference-free shots: free shots in spread-out directions and
-/// same-direction groups rolled about the pointing axis `axis`.
-pub fn calibrate(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<FieldCalibration> {
-    opts.check()?;
-    let order = match opts.nonlinear {
-        NonLinear::Off => 0,
-        NonLinear::Order(k) => k,
-        NonLinear::Auto { .. } => return crate::select::select(shots, axis, opts),
-    };
-    let prep = prepare(shots, opts.stage != Stage::Ellipsoid)?;
-    let order = if opts.stage == Stage::Joint { order } else { 0 };
-    calibrate_prepared(&prep, axis, opts, odd_spec(order, axis))
-}
-
 /// Odd terms of `order` on both sensors, across the pointing axis.
 pub(crate) fn odd_spec(order: usize, axis: BodyAxis) -> TermsSpec {
     if order == 0 {
@@ -429,32 +426,6 @@ pub(crate) fn odd_spec(order: usize, axis: BodyAxis) -> TermsSpec {
         mag: b,
         axes: crate::terms::across_axes(axis),
     }
-}
-
-/// As [`calibrate`], for shots that may have no same-direction groups, e.g. the positions
-/// of a calibration stand that never repeats a direction. Groups present are used as by
-/// [`calibrate`]; without any, the pointing axis is the named axis of the accelerometer's
-/// symmetric frame at every stage (its two tilts have no information: the joint refinement
-/// leaves them at their start, and the identifiability report names them), and the joint
-/// refinement fits the magnitudes and the dip alone. Non-linear terms chosen by
-/// leave-one-out need groups (the choice is scored on them).
-pub fn calibrate_ungrouped(
-    shots: &[Shot],
-    axis: BodyAxis,
-    opts: &Options,
-) -> Result<FieldCalibration> {
-    if shots.iter().any(|s| s.group.is_some()) {
-        return calibrate(shots, axis, opts);
-    }
-    opts.check()?;
-    let order = match opts.nonlinear {
-        NonLinear::Off => 0,
-        NonLinear::Order(k) => k,
-        NonLinear::Auto { .. } => return Err(Error::NoGroups { shots: shots.len() }),
-    };
-    let prep = prepare(shots, false)?;
-    let order = if opts.stage == Stage::Joint { order } else { 0 };
-    calibrate_prepared(&prep, axis, opts, odd_spec(order, axis))
 }
 
 pub(crate) fn calibrate_prepared(
@@ -1071,4 +1042,61 @@ impl FieldCalibration {
             raw_scale: [sg, sm],
         }
     }
+}
+
+/// One candidate's score in a selection.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CandidateScore {
+    /// The candidate.
+    pub candidate: Candidate,
+    /// Its leave-one-out accuracy on the selection's shots (one-step refits), degrees;
+    /// `NaN` when its fit failed.
+    pub loo_deg: f64,
+    /// The standard error of that mean, degrees.
+    pub se_deg: f64,
+    /// The effective degrees of freedom of its non-linear terms (0 for the linear model):
+    /// its complexity in the tie rule.
+    pub edf: f64,
+    /// The mean over held-out shots of the linear model's error less this one's, degrees.
+    pub gain_deg: f64,
+    /// The standard error of that mean, degrees.
+    pub gain_se_deg: f64,
+    /// Whether the gain is above `z` standard errors (the linear model: false).
+    pub significant: bool,
+    /// Why its fit failed, when it did.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failed: Option<String>,
+}
+
+/// One linear base's score in a selection.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BaseScore {
+    /// The loss.
+    pub loss: FitLoss,
+    /// Its leave-one-out accuracy (one-step refits), degrees.
+    pub loo_deg: f64,
+    /// The standard error of that mean, degrees.
+    pub se_deg: f64,
+}
+
+/// How [`select`] chose.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SelectionReport {
+    /// The linear base chosen (the non-linear candidates are fitted on it).
+    pub loss: FitLoss,
+    /// The two bases' scores (empty when `Options::loss` fixed the base).
+    pub bases: Vec<BaseScore>,
+    /// The candidate chosen.
+    pub chosen: Candidate,
+    /// The per-component noise of a unit field estimated from the linear fit (sets the
+    /// ridge rows `sigma / tau`).
+    pub sigma: f64,
+    /// The best score.
+    pub best_deg: f64,
+    /// The bar of the one-standard-error rule: the best score plus its standard error.
+    pub bar_deg: f64,
+    /// The number of standard errors by which terms must beat the linear model.
+    pub z: f64,
+    /// Every candidate, in order of simplicity.
+    pub scores: Vec<CandidateScore>,
 }

@@ -13,11 +13,12 @@ pub mod terms;
 
 pub use calibration::{
     CAUCHY_C, FieldCalibration, FitLoss, GroupDirection, MIN_FIELD_ANGLE_DEG, NonLinear, Options,
-    SensorNoise, SolveSummary, Stage, Start, calibrate, calibrate_ungrouped, refine_from,
+    SensorNoise, SolveSummary, Stage, Start, refine_from,
 };
 pub use error::{Error, Result};
 pub use evaluate::{Evaluation, GroupSpread, LooReport, LooShot, evaluate, loo, loo_of};
 pub use frame::{Pointing, World};
+use model::{BodyAxis, Shot};
 pub use select::{
     CandidateScore, NestedFold, NestedLoo, SelectionReport, calibrate_candidate, effective_df,
     held_out_error, nested_loo, noise_sigma, one_step_loo, select,
@@ -47,4 +48,44 @@ pub struct NamedJacobian {
     /// The scale of the raw readings of each sensor (accelerometer, magnetometer): an offset
     /// parameter of 1 is this many raw units.
     pub raw_scale: [f64; 2],
+}
+
+/// Calibrate a device from reference-free shots: free shots in spread-out directions and
+/// same-direction groups rolled about the pointing axis `axis`.
+pub fn calibrate(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<FieldCalibration> {
+    opts.check()?;
+    let order = match opts.nonlinear {
+        NonLinear::Off => 0,
+        NonLinear::Order(k) => k,
+        NonLinear::Auto { .. } => return select::select(shots, axis, opts),
+    };
+    let prep = calibration::prepare(shots, opts.stage != Stage::Ellipsoid)?;
+    let order = if opts.stage == Stage::Joint { order } else { 0 };
+    calibration::calibrate_prepared(&prep, axis, opts, calibration::odd_spec(order, axis))
+}
+
+/// As [`calibrate`], for shots that may have no same-direction groups, e.g. the positions
+/// of a calibration stand that never repeats a direction. Groups present are used as by
+/// [`calibrate`]; without any, the pointing axis is the named axis of the accelerometer's
+/// symmetric frame at every stage (its two tilts have no information: the joint refinement
+/// leaves them at their start, and the identifiability report names them), and the joint
+/// refinement fits the magnitudes and the dip alone. Non-linear terms chosen by
+/// leave-one-out need groups (the choice is scored on them).
+pub fn calibrate_ungrouped(
+    shots: &[Shot],
+    axis: BodyAxis,
+    opts: &Options,
+) -> Result<FieldCalibration> {
+    if shots.iter().any(|s| s.group.is_some()) {
+        return calibrate(shots, axis, opts);
+    }
+    opts.check()?;
+    let order = match opts.nonlinear {
+        NonLinear::Off => 0,
+        NonLinear::Order(k) => k,
+        NonLinear::Auto { .. } => return Err(Error::NoGroups { shots: shots.len() }),
+    };
+    let prep = calibration::prepare(shots, false)?;
+    let order = if opts.stage == Stage::Joint { order } else { 0 };
+    calibration::calibrate_prepared(&prep, axis, opts, calibration::odd_spec(order, axis))
 }

@@ -16,6 +16,7 @@
 //! [`nested_loo`] is the leave-one-out of that whole procedure: for each grouped shot, the
 //! selection runs on the other shots only, and the shot is scored with what it chose.
 
+pub use crate::calibration::{BaseScore, CandidateScore, SelectionReport};
 use crate::calibration::{
     CAUCHY_C, FieldCalibration, FitLoss, NonLinear, Options, Prepared, Stage, assemble, build,
     calibrate_prepared, prepare, refine, write_back,
@@ -26,63 +27,6 @@ use crate::terms::{Candidate, TermsSpec, candidates};
 use model::{BodyAxis, Shot};
 use nalgebra::{DMatrix, DVector, Vector3};
 use serde::Serialize;
-
-/// One candidate's score in a selection.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct CandidateScore {
-    /// The candidate.
-    pub candidate: Candidate,
-    /// Its leave-one-out accuracy on the selection's shots (one-step refits), degrees;
-    /// `NaN` when its fit failed.
-    pub loo_deg: f64,
-    /// The standard error of that mean, degrees.
-    pub se_deg: f64,
-    /// The effective degrees of freedom of its non-linear terms (0 for the linear model):
-    /// its complexity in the tie rule.
-    pub edf: f64,
-    /// The mean over held-out shots of the linear model's error less this one's, degrees.
-    pub gain_deg: f64,
-    /// The standard error of that mean, degrees.
-    pub gain_se_deg: f64,
-    /// Whether the gain is above `z` standard errors (the linear model: false).
-    pub significant: bool,
-    /// Why its fit failed, when it did.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub failed: Option<String>,
-}
-
-/// One linear base's score in a selection.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct BaseScore {
-    /// The loss.
-    pub loss: FitLoss,
-    /// Its leave-one-out accuracy (one-step refits), degrees.
-    pub loo_deg: f64,
-    /// The standard error of that mean, degrees.
-    pub se_deg: f64,
-}
-
-/// How [`select`] chose.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct SelectionReport {
-    /// The linear base chosen (the non-linear candidates are fitted on it).
-    pub loss: FitLoss,
-    /// The two bases' scores (empty when `Options::loss` fixed the base).
-    pub bases: Vec<BaseScore>,
-    /// The candidate chosen.
-    pub chosen: Candidate,
-    /// The per-component noise of a unit field estimated from the linear fit (sets the
-    /// ridge rows `sigma / tau`).
-    pub sigma: f64,
-    /// The best score.
-    pub best_deg: f64,
-    /// The bar of the one-standard-error rule: the best score plus its standard error.
-    pub bar_deg: f64,
-    /// The number of standard errors by which terms must beat the linear model.
-    pub z: f64,
-    /// Every candidate, in order of simplicity.
-    pub scores: Vec<CandidateScore>,
-}
 
 /// The per-component noise of a unit field from a joint fit's residuals: `sqrt(2 cost /
 /// dof)` of the least-squares fit, `dof` the rows less every parameter (the eliminated dip

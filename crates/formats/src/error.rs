@@ -229,13 +229,13 @@ pub enum ParamsError {
         message: String,
     },
     /// No `format` key.
-    #[error("{}: no key `format`: expected `\"format\": \"{}\"` (or `{}`) at the top level of a parameter file", file.display(), crate::params::FORMAT, crate::params::FORMAT_V1)]
+    #[error("{}: no key `format`: expected `\"format\": \"{}\"` (or `{}`) at the top level of a parameter file", file.display(), crate::tags::PARAMS, crate::tags::PARAMS_V1)]
     MissingFormat {
         /// File.
         file: PathBuf,
     },
     /// A format tag this version does not read.
-    #[error("{}: key `format` is `{found}`, expected `{}` or `{}`", file.display(), crate::params::FORMAT, crate::params::FORMAT_V1)]
+    #[error("{}: key `format` is `{found}`, expected `{}` or `{}`", file.display(), crate::tags::PARAMS, crate::tags::PARAMS_V1)]
     Format {
         /// File.
         file: PathBuf,

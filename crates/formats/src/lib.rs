@@ -7,6 +7,7 @@ pub mod params;
 pub mod shots;
 pub mod stand;
 mod table;
+pub mod tags;
 pub mod units;
 
 pub use error::{CsvError, DocError, Error, OutputError, ParamsError, Result};

@@ -39,7 +39,7 @@ pub struct RunOptions {
     pub progress: bool,
     /// Run only this shard's (cell, trial range) pieces; the resume state is then scoped to
     /// the shard (its fingerprint includes the pieces).
-    pub shard: Option<crate::shard::Shard>,
+    pub shard: Option<crate::shard::partition::Shard>,
 }
 
 /// A trial run in detail.

@@ -11,43 +11,12 @@ use simulator::{Role, Set, Simulator};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+pub use crate::common::{FitRejected, check_output_folder, report_error, run_sweep};
+
 /// The most positions `simulate` writes, and an experiment's sets may have: each position
 /// takes about 200 bytes in memory, so a million is 200 MB, far beyond any stand, and a
 /// typo cannot exhaust the machine's memory.
 pub const MAX_POSITIONS: usize = harness::plan::MAX_POSITIONS;
-
-/// A fit that ended, and was written, but that a script must not mistake for a good one:
-/// not converged, or rank-deficient beyond the known gauges. Exit status 2.
-#[derive(Debug)]
-pub struct FitRejected(pub String);
-
-impl std::fmt::Display for FitRejected {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for FitRejected {}
-
-/// Print an error chain on stderr and return the exit status: 2 for a fit that was
-/// written but rejected ([`FitRejected`]), 1 otherwise. A closed output pipe (as with
-/// `| head`) ends the program quietly with status 0; a stderr that cannot be written is not
-/// a reason to panic.
-pub fn report_error(e: &anyhow::Error) -> i32 {
-    if e.downcast_ref::<FitRejected>().is_some() {
-        let _ = writeln!(std::io::stderr().lock(), "Error: {e:#}");
-        return 2;
-    }
-    let broken_pipe = e.chain().any(|c| {
-        c.downcast_ref::<std::io::Error>()
-            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
-    });
-    if broken_pipe {
-        return 0;
-    }
-    let _ = writeln!(std::io::stderr().lock(), "Error: {e:#}");
-    1
-}
 
 /// Arguments of `incal simulate`.
 #[derive(Args, Debug)]
@@ -379,46 +348,6 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
         o.write_all(crate::field_cmd::headline(&plan, head).as_bytes())?;
     }
     Ok(())
-}
-
-/// Run a plan of either kind with its resume state in `out/cells` and write its files
-/// into `out` (what `sweep` and `field` do).
-pub fn run_sweep(
-    plan: &Plan,
-    out: &Path,
-    resume: bool,
-) -> Result<(harness::AnyRun, harness::Exported)> {
-    check_output_folder(out, &plan.name)?;
-    if plan.shots().is_none() && plan.methods.is_empty() {
-        bail!(
-            "{}: no [[methods]]: a sweep compares calibration methods; give at least one (method = \"trr\", ...)",
-            plan.source
-        );
-    }
-    let run = harness::run_any(
-        plan,
-        &RunOptions {
-            state_dir: Some(out.join("cells")),
-            resume,
-            progress: true,
-            ..RunOptions::default()
-        },
-    )?;
-    for p in run.damaged() {
-        eprintln!(
-            "note: {} did not match this plan or its checksum: recomputed",
-            p.display()
-        );
-    }
-    if run.resumed() > 0 {
-        eprintln!(
-            "resumed: {} of {} cells already done",
-            run.resumed(),
-            plan.cells.len()
-        );
-    }
-    let exported = harness::export_any(plan, out, &run)?;
-    Ok((run, exported))
 }
 
 /// `incal simulate`.
@@ -996,36 +925,6 @@ pub fn sweep_sharded(a: &SweepArgs) -> Result<()> {
         rep.threads,
         start.elapsed().as_secs_f64()
     )?;
-    Ok(())
-}
-
-/// Commands keep their outputs apart: a folder that holds `incal reproduce`'s output
-/// (`table.md`) or another experiment's run (its `cells/plan.json` names the experiment)
-/// is refused, so a sweep, a merge or a field run never mixes its files with them.
-pub fn check_output_folder(out: &Path, experiment: &str) -> Result<()> {
-    let state = out.join("cells").join("plan.json");
-    if out.join("table.md").exists() && !state.exists() {
-        bail!(
-            "{}: holds the output of `incal reproduce` (table.md); this run's files would mix with it: choose another --out",
-            out.display()
-        );
-    }
-    if let Ok(text) = std::fs::read_to_string(&state) {
-        #[derive(serde::Deserialize)]
-        struct State {
-            experiment: String,
-        }
-        if let Ok(s) = serde_json::from_str::<State>(&text)
-            && s.experiment != experiment
-        {
-            bail!(
-                "{}: holds the results of experiment `{}` ({}), not `{experiment}`: choose another --out",
-                out.display(),
-                formats::error::excerpt(&s.experiment, 60),
-                state.display()
-            );
-        }
-    }
     Ok(())
 }
 

@@ -796,7 +796,7 @@ pub fn field(a: &FieldArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&plan.name));
-    let (run, exported) = crate::commands::run_sweep(&plan, &out, a.resume)?;
+    let (run, exported) = crate::common::run_sweep(&plan, &out, a.resume)?;
     let harness::Exported::Shots(head) = &exported else {
         anyhow::bail!("internal: a shots plan exported as a stand sweep");
     };

@@ -21,10 +21,7 @@ pub use v2::DocumentV2;
 pub use crate::error::{DocError, ParamsError};
 pub use temperature::{SensorTemperature, Temperature};
 
-/// The format tag [`to_json`] writes.
-pub const FORMAT: &str = "incal-params/2";
-/// The format tag of version 1, still read.
-pub const FORMAT_V1: &str = "incal-params/1";
+pub use crate::tags::{PARAMS as FORMAT, PARAMS_V1 as FORMAT_V1};
 
 /// A parameter file as read: the document of its version, each key checked for its type
 /// (the meaning of the values, a K's symmetry or invertibility, is checked where the
