@@ -237,6 +237,34 @@ fn merge_refuses_missing_duplicated_and_foreign_shards_naming_them() {
         msg.contains("s2: records.csv does not match its manifest"),
         "{msg}"
     );
+    let dirs = shards(d, "tiny.toml", 3, "t");
+    // an edited experiment.toml in a shard listed after the first: its checksum names it
+    let exp = d.join("t2/experiment.toml");
+    let edited = format!("{}\n# edited\n", String::from_utf8_lossy(&read(&exp)));
+    std::fs::write(&exp, &edited).unwrap();
+    let e = incal(d, &["merge", "t0", "t1", "t2", "--out", "m"]).failure();
+    let msg = stderr(&e);
+    assert!(
+        msg.contains("t2: experiment.toml does not match its manifest"),
+        "{msg}"
+    );
+    // ... and with its manifest's checksum rewritten to match (tampering, not damage): the
+    // texts differ, which the merge names too
+    let man = d.join("t2/shard.json");
+    let mut m: serde_json::Value = serde_json::from_slice(&read(&man)).unwrap();
+    let old = m["files"]["experiment.toml"].clone();
+    m["files"]["experiment.toml"]["bytes"] = serde_json::json!(edited.len());
+    m["files"]["experiment.toml"]["fnv1a"] =
+        serde_json::json!(format!("{:016x}", harness::stats::fnv1a(edited.as_bytes())));
+    assert_ne!(old, m["files"]["experiment.toml"]);
+    std::fs::write(&man, serde_json::to_vec(&m).unwrap()).unwrap();
+    let e = incal(d, &["merge", "t0", "t1", "t2", "--out", "m"]).failure();
+    let msg = stderr(&e);
+    assert!(
+        msg.contains("t2") && msg.contains("experiment.toml differs from t0/experiment.toml"),
+        "{msg}"
+    );
+    let _ = dirs;
     // not a shard at all
     let e = incal(d, &["merge", "s0", "nowhere", "--out", "m"]).failure();
     assert!(

@@ -396,6 +396,19 @@ pub fn merge(dirs: &[PathBuf]) -> Result<Merged> {
         }
     }
     let text_bytes = verified(&dirs[best], reference, "experiment.toml")?;
+    // every shard's copy of the text: its checksum (damage), then the text itself (a copy
+    // edited with its manifest: the checksums detect damage, not tampering)
+    for (d, m) in dirs.iter().zip(&manifests) {
+        if verified(d, m, "experiment.toml")? != text_bytes {
+            return Err(Error::Records {
+                dir: d.clone(),
+                message: format!(
+                    "experiment.toml differs from {}: the shards must run one experiment text",
+                    dirs[best].join("experiment.toml").display()
+                ),
+            });
+        }
+    }
     let text = String::from_utf8_lossy(&text_bytes);
     let source = dirs[best].join("experiment.toml").display().to_string();
     let plan = PlanBuilder::from_toml(&text, &source)?
