@@ -87,8 +87,11 @@ def test_shots_are_checked() -> None:
 def test_settings_are_checked(train: incal.StandData) -> None:
     with pytest.raises(incal.InputError, match="unknown key `rbf_input`.*for method `trr`"):
         incal.calibrate(train, objective="tilt", rbf_input="angles")
-    with pytest.raises(incal.InputError, match="unknown variant `sideways`"):
+    # a wrong value names its key
+    with pytest.raises(incal.InputError, match=r"calibrate\(\)\.objective: unknown variant `sideways`"):
         incal.calibrate(train, objective="sideways")
+    with pytest.raises(incal.InputError, match=r"calibrate\(\)\.tol: must be a positive number, got -1"):
+        incal.calibrate(train, tol=-1.0)
     with pytest.raises(incal.InputError, match="method"):
         incal.calibrate(train, method="magic")
     with pytest.raises(incal.InputError, match="setting `objective`"):

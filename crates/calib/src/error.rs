@@ -28,7 +28,7 @@ pub enum Error {
         what: String,
     },
     /// A non-finite number in the data.
-    #[error("position {index}: {what} is not finite")]
+    #[error("position {} (1-based, in the order given): {what} is not finite", .index + 1)]
     NonFiniteData {
         /// Position index (0-based).
         index: usize,
@@ -37,7 +37,7 @@ pub enum Error {
     },
     /// Positions too close to vertical for azimuth.
     #[error(
-        "{count} azimuth position(s) have INC < {limit_deg} deg, where azimuth is ill-defined (first: position {first}, INC {first_inc_deg:.3} deg); drop them (--drop-near-vertical) or use positions with INC > {limit_deg} deg"
+        "{count} azimuth position(s) have INC < {limit_deg} deg, where azimuth is ill-defined (first: position {} of the set, 1-based, INC {first_inc_deg:.3} deg); drop them (--drop-near-vertical) or use positions with INC > {limit_deg} deg", .first + 1
     )]
     NearVertical {
         /// How many.
@@ -70,6 +70,24 @@ pub enum Error {
     /// An invalid option.
     #[error("{0}")]
     Invalid(String),
+    /// A method setting with a value its method cannot use: the key as in an experiment's
+    /// `[[methods]]` table, and what is wrong with the value (callers render the key as
+    /// they show it: `methods[0].tol` in a file, `--tol` on the command line).
+    #[error("{key}: {problem}")]
+    Setting {
+        /// The `[[methods]]` key (`tol`, `initial.kg`, ...).
+        key: String,
+        /// What is wrong, with the value given.
+        problem: String,
+    },
+}
+
+/// A [`Error::Setting`].
+pub(crate) fn setting(key: &str, problem: impl Into<String>) -> Error {
+    Error::Setting {
+        key: key.into(),
+        problem: problem.into(),
+    }
 }
 
 /// Result with the calibration [`Error`].

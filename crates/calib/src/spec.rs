@@ -7,7 +7,7 @@
 //! of the magnitude / dip constraint rows are not settings of a method but of the stand
 //! ([`Site`]), so a sweep over the dip constrains each cell to its own.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, setting};
 use crate::method::{InitialGuess, Method, Objective};
 use crate::method_i::MethodI;
 use crate::noise::SensorNoise;
@@ -638,9 +638,14 @@ fn check_positive(name: &str, v: f64) -> Result<()> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(Error::Invalid(format!(
-            "{name} must be a positive number, got {v}"
-        )))
+        Err(setting(name, format!("must be a positive number, got {v}")))
+    }
+}
+
+fn check_max_nfev(max_nfev: Option<usize>) -> Result<()> {
+    match max_nfev {
+        Some(0) => Err(setting("max_nfev", "must be at least 1, got 0")),
+        _ => Ok(()),
     }
 }
 
@@ -656,16 +661,17 @@ fn check_sensor_model(
     }
     let (a, b) = joint_weights;
     if !(a.is_finite() && b.is_finite() && a >= 0.0 && b >= 0.0 && a + b > 0.0) {
-        return Err(Error::Invalid(format!(
-            "joint_weights must be two non-negative numbers, not both zero, got ({a}, {b})"
-        )));
+        return Err(setting(
+            "joint_weights",
+            format!("must be two non-negative numbers, not both zero, got ({a}, {b})"),
+        ));
     }
     for (name, w) in [
         ("magnitude_weight", magnitude_weight),
         ("dip_weight", dip_weight),
     ] {
         if !(w.is_finite() && w >= 0.0) {
-            return Err(Error::Invalid(format!("{name} must be >= 0, got {w}")));
+            return Err(setting(name, format!("must be >= 0, got {w}")));
         }
     }
     check_positive("initial.kg", initial.kg)?;
@@ -684,8 +690,9 @@ fn check_noise(sigma_g: Option<f64>, sigma_m: Option<f64>) -> Result<Option<Sens
                 sigma_m: m,
             }))
         }
-        _ => Err(Error::Invalid(
-            "sigma_g and sigma_m go together: give both (the raw noise of each sensor) or neither (estimated from the residuals)".into(),
+        (g, _) => Err(setting(
+            if g.is_some() { "sigma_m" } else { "sigma_g" },
+            "missing: sigma_g and sigma_m go together: give both (the raw noise of each sensor) or neither (estimated from the residuals)",
         )),
     }
 }
@@ -808,10 +815,12 @@ impl MethodSpec {
         match self {
             Self::Trr(s) => {
                 check_positive("f_scale_deg", s.f_scale_deg)?;
+                check_max_nfev(s.max_nfev)?;
                 let noise = check_noise(s.sigma_g, s.sigma_m)?;
                 if noise.is_some() && s.row_weights == RowWeights::Unit {
-                    return Err(Error::Invalid(
-                        "sigma_g and sigma_m are the noise of row_weights = \"noise\": with unit weights they would be ignored".into(),
+                    return Err(setting(
+                        "row_weights",
+                        "sigma_g and sigma_m are the noise of row_weights = \"noise\": with unit weights (the default) they would be ignored; give row_weights = \"noise\"",
                     ));
                 }
                 check_sensor_model(
@@ -822,13 +831,16 @@ impl MethodSpec {
                     &s.initial,
                 )
             }
-            Self::Sqp(s) => check_sensor_model(
-                s.tol,
-                s.joint_weights,
-                s.magnitude_weight,
-                s.dip_weight,
-                &s.initial,
-            ),
+            Self::Sqp(s) => {
+                check_max_nfev(s.max_nfev)?;
+                check_sensor_model(
+                    s.tol,
+                    s.joint_weights,
+                    s.magnitude_weight,
+                    s.dip_weight,
+                    &s.initial,
+                )
+            }
             Self::Rbf(s) => {
                 if let Some(v) = s.spread {
                     check_positive("spread", v)?;
@@ -836,10 +848,10 @@ impl MethodSpec {
                 if let Some(l) = s.lambda
                     && !(l.is_finite() && l >= 0.0)
                 {
-                    return Err(Error::Invalid(format!("lambda must be >= 0, got {l}")));
+                    return Err(setting("lambda", format!("must be >= 0, got {l}")));
                 }
                 if s.max_neurons == Some(0) {
-                    return Err(Error::Invalid("max_neurons must be at least 1".into()));
+                    return Err(setting("max_neurons", "must be at least 1, got 0"));
                 }
                 Ok(())
             }
@@ -849,15 +861,16 @@ impl MethodSpec {
                 if let Some(t) = s.tol {
                     check_positive("tol", t)?;
                 }
-                if s.max_nfev == Some(0) {
-                    return Err(Error::Invalid("max_nfev must be at least 1".into()));
-                }
+                check_max_nfev(s.max_nfev)?;
                 if s.temperature.is_some() && s.stage != FieldStage::Joint {
-                    return Err(Error::Invalid(format!(
-                        "temperature = \"{}\" is fitted in the joint refinement: it needs stage = \"joint\", not \"{}\"",
-                        s.temperature.name(),
-                        s.stage.name()
-                    )));
+                    return Err(setting(
+                        "temperature",
+                        format!(
+                            "\"{}\" is fitted in the joint refinement: it needs stage = \"joint\", not \"{}\"",
+                            s.temperature.name(),
+                            s.stage.name()
+                        ),
+                    ));
                 }
                 Ok(())
             }

@@ -279,6 +279,16 @@ pub enum FitLoss {
     Auto,
 }
 
+impl std::fmt::Display for FitLoss {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::LeastSquares => "least squares",
+            Self::Cauchy => "Cauchy loss",
+            Self::Auto => "least squares or Cauchy loss, chosen",
+        })
+    }
+}
+
 /// A calibrated device: both sensors in one body frame (the accelerometer's), the pointing
 /// axis in it, the dip and the groups' directions.
 #[derive(Debug, Clone, Serialize)]

@@ -41,7 +41,7 @@ pub enum Error {
         found: usize,
     },
     /// A shot with a non-finite reading.
-    #[error("shot {index}: {sensor} reading {value} is not finite")]
+    #[error("shot {} (1-based, in the order given): {sensor} reading {value} is not finite", .index + 1)]
     NonFinite {
         /// Index of the shot in the input.
         index: usize,
@@ -105,8 +105,9 @@ pub enum Error {
     },
     /// One shot's calibrated fields are parallel: its azimuth is undefined.
     #[error(
-        "shot {index}: calibrated gravity and magnetic field are parallel (angle {angle_deg:.3} \
-         deg): its azimuth is undefined"
+        "shot {} (1-based): calibrated gravity and magnetic field are parallel (angle \
+         {angle_deg:.3} deg): its azimuth is undefined",
+        .index + 1
     )]
     ShotFieldsParallel {
         /// Index of the shot (0 for a single reading).
@@ -193,8 +194,9 @@ pub enum Error {
     /// A temperature fit, or a calibration with temperature terms, given a shot without a
     /// temperature.
     #[error(
-        "shot {index} has no temperature (temp_c): a calibration with {order} temperature terms \
-         needs the temperature of every shot"
+        "shot {} (1-based) has no temperature (temp_c): a calibration with {order} temperature \
+         terms needs the temperature of every shot",
+        .index + 1
     )]
     MissingTemperature {
         /// Index of the shot in the input.
@@ -203,7 +205,7 @@ pub enum Error {
         order: model::TemperatureOrder,
     },
     /// A shot with a non-finite temperature.
-    #[error("shot {index}: temperature {value} degC is not finite")]
+    #[error("shot {} (1-based): temperature {value} degC is not finite", .index + 1)]
     NonFiniteTemperature {
         /// Index of the shot in the input.
         index: usize,

@@ -28,58 +28,200 @@ pub struct MethodPlan {
     pub spec: MethodSpec,
 }
 
+/// A `[[methods]]` table (or the flags that make one) that does not give a method: where,
+/// which key, and what is wrong with it, rendered as the user wrote it (`methods[2].tol` in
+/// a file, `--tol` on the command line: [`SettingError::for_flags`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SettingError {
+    /// Where the table is (`methods[2]`, `command line`, `calibrate()`).
+    pub at: String,
+    /// The key at fault, when one is (`tol`, `initial.kg`).
+    pub key: Option<String>,
+    /// What is wrong with it.
+    pub problem: String,
+    /// The key is not a setting of the method.
+    pub unknown: bool,
+    /// For an unknown key: the method's settings.
+    pub expected: Vec<String>,
+}
+
+impl SettingError {
+    fn new(at: &str, key: Option<&str>, problem: impl Into<String>) -> Self {
+        Self {
+            at: at.into(),
+            key: key.map(Into::into),
+            problem: problem.into(),
+            unknown: false,
+            expected: Vec::new(),
+        }
+    }
+
+    /// The message with the key as its command-line flag (`initial.kg` is `--initial`,
+    /// `max_nfev` is `--max-nfev`).
+    pub fn for_flags(&self) -> String {
+        match &self.key {
+            Some(k) => {
+                let flag = k.split('.').next().unwrap_or(k).replace('_', "-");
+                if self.unknown {
+                    let flags: Vec<String> = self
+                        .expected
+                        .iter()
+                        .map(|k| format!("--{}", k.replace('_', "-")))
+                        .collect();
+                    format!(
+                        "unknown flag `--{flag}` {}; its flags: {}",
+                        self.problem,
+                        flags.join(" ")
+                    )
+                } else {
+                    format!("--{flag}: {}", self.problem)
+                }
+            }
+            None => format!("{}: {}", self.at, self.problem),
+        }
+    }
+}
+
+impl std::fmt::Display for SettingError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match &self.key {
+            Some(k) if self.unknown => write!(
+                f,
+                "{}: unknown key `{k}` {}; its keys: {}",
+                self.at,
+                self.problem,
+                self.expected.join(", ")
+            ),
+            Some(k) => write!(f, "{}.{k}: {}", self.at, self.problem),
+            None => write!(f, "{}: {}", self.at, self.problem),
+        }
+    }
+}
+
+impl std::error::Error for SettingError {}
+
+impl From<SettingError> for String {
+    fn from(e: SettingError) -> Self {
+        e.to_string()
+    }
+}
+
+/// The key whose value a deserialisation error is about (the settings are an internally
+/// tagged enum, so serde's error has no position): the one key without which the table
+/// reads. Nested tables (`initial = { kg = .. }`) are searched a level down.
+fn key_of_error(table: &toml::Table) -> Option<String> {
+    let reads = |t: &toml::Table| {
+        toml::Value::Table(t.clone())
+            .try_into::<MethodSpec>()
+            .is_ok()
+    };
+    for (k, v) in table {
+        if k == "method" {
+            continue;
+        }
+        let mut t = table.clone();
+        t.remove(k);
+        if !reads(&t) {
+            continue;
+        }
+        if let toml::Value::Table(inner) = v {
+            for k2 in inner.keys() {
+                let mut t = table.clone();
+                if let Some(toml::Value::Table(i)) = t.get_mut(k) {
+                    i.remove(k2);
+                }
+                if reads(&t) {
+                    return Some(format!("{k}.{k2}"));
+                }
+            }
+        }
+        return Some(k.clone());
+    }
+    None
+}
+
 impl MethodPlan {
     /// A method from the keys of one `[[methods]]` table (or the command line's flags,
     /// turned into the same keys): `method` picks the variant, `label` is optional, every
     /// other key must be a setting of that method. `at` names the table in errors.
-    pub fn from_table(mut table: toml::Table, at: &str) -> std::result::Result<Self, String> {
+    pub fn from_table(mut table: toml::Table, at: &str) -> std::result::Result<Self, SettingError> {
         let label = match table.remove("label") {
             None => None,
             Some(toml::Value::String(s)) => Some(s),
-            Some(v) => return Err(format!("{at}.label must be a string, got {v}")),
-        };
-        let kind = match table.get("method") {
-            Some(toml::Value::String(s)) => s.clone(),
-            Some(v) => return Err(format!("{at}.method must be a string, got {v}")),
-            None => {
-                return Err(format!(
-                    "{at}: `method` is missing: expected one of trr, sqp, rbf"
+            Some(v) => {
+                return Err(SettingError::new(
+                    at,
+                    Some("label"),
+                    format!("must be a string, got {v}"),
                 ));
             }
         };
-        let value = toml::Value::Table(table);
+        let kind = match table.get("method") {
+            Some(toml::Value::String(s)) => s.clone(),
+            Some(v) => {
+                return Err(SettingError::new(
+                    at,
+                    Some("method"),
+                    format!("must be a string, got {v}"),
+                ));
+            }
+            None => {
+                return Err(SettingError::new(
+                    at,
+                    None,
+                    "`method` is missing: expected one of trr, sqp, rbf, vector, invariant, field",
+                ));
+            }
+        };
+        let value = toml::Value::Table(table.clone());
         let spec: MethodSpec = value.try_into().map_err(|e: toml::de::Error| {
             let msg = e.message().trim_end().to_string();
             match msg.strip_prefix("unknown field ") {
-                Some(rest) => format!(
-                    "{at}: unknown key {} for method `{kind}` (it is not a setting of this method)",
-                    rest
-                ),
-                None => format!("{at} (method `{kind}`): {msg}"),
+                Some(rest) => {
+                    let key = rest
+                        .split('`')
+                        .nth(1)
+                        .map_or_else(|| rest.to_string(), str::to_string);
+                    let expected =
+                        rest.split_once("expected one of ")
+                            .map_or_else(Vec::new, |(_, x)| {
+                                x.split(", ")
+                                    .map(|k| k.trim_matches('`').to_string())
+                                    .collect()
+                            });
+                    SettingError {
+                        unknown: true,
+                        expected,
+                        ..SettingError::new(
+                            at,
+                            Some(&key),
+                            format!("for method `{kind}` (it is not a setting of this method)"),
+                        )
+                    }
+                }
+                None => match key_of_error(&table) {
+                    Some(key) => {
+                        SettingError::new(at, Some(&key), format!("{msg} (method `{kind}`)"))
+                    }
+                    None => SettingError::new(at, None, format!("method `{kind}`: {msg}")),
+                },
             }
         })?;
-        spec.validate().map_err(|e| format!("{at}: {e}"))?;
+        spec.validate().map_err(|e| match e {
+            calib::Error::Setting { key, problem } => SettingError::new(at, Some(&key), problem),
+            e => SettingError::new(at, None, e.to_string()),
+        })?;
         let label = label.unwrap_or_else(|| spec.describe());
         if label.trim().is_empty() {
-            return Err(format!("{at}.label is empty"));
+            return Err(SettingError::new(at, Some("label"), "is empty"));
         }
         Ok(Self { label, spec })
     }
 
-    /// A method from command-line flags: the same keys, the same checks.
+    /// A method from command-line flags: the same keys, the same checks; errors name the
+    /// flags.
     pub fn from_flags(flags: &MethodFlags) -> std::result::Result<Self, String> {
-        Self::from_table(flags.to_table(), "command line").map_err(|e| {
-            // name the flag, not the TOML key: `--max-nfev` for `max_nfev`
-            match e.split_once("unknown key `") {
-                Some((head, rest)) => match rest.split_once('`') {
-                    Some((key, tail)) => {
-                        format!("{head}unknown flag `--{}`{tail}", key.replace('_', "-"))
-                    }
-                    None => e,
-                },
-                None => e.replace("command line.", "--"),
-            }
-        })
+        Self::from_table(flags.to_table(), "command line").map_err(|e| e.for_flags())
     }
 }
 

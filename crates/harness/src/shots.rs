@@ -212,7 +212,7 @@ fn field_record(base: ShotsRecord, m: &ShotsMethod, shots: &Shots) -> ShotsRecor
     {
         outcome = Outcome::NotConverged;
         message = format!(
-            "full-data joint solve stopped without converging ({:?})",
+            "full-data joint solve stopped without converging ({})",
             s.status
         );
     } else if loo.unconverged > 0 {

@@ -254,3 +254,70 @@ fn plans_whose_results_cannot_be_true_are_refused_naming_the_key() {
     let two = "[scenario.temperature]\nrange_c = [25.0, 150.0]\nreference_c = 25.0\nsteps = 2\n";
     Plan::from_toml(&format!("{base}{two}{temp}"), "t.toml").unwrap();
 }
+
+/// A bad setting is typed data (where, which key, what is wrong), rendered with the key as
+/// the user wrote it: `methods[0].tol` in a file, `--tol` on the command line.
+#[test]
+fn setting_errors_name_the_key_as_typed() {
+    let table = |text: &str| -> toml::Table { toml::from_str(text).unwrap() };
+    for (text, key, problem) in [
+        (
+            "method = \"trr\"\ntol = -1.0",
+            "tol",
+            "must be a positive number, got -1",
+        ),
+        (
+            "method = \"sqp\"\nmax_nfev = 0",
+            "max_nfev",
+            "must be at least 1, got 0",
+        ),
+        (
+            "method = \"rbf\"\nspread = 0.0",
+            "spread",
+            "must be a positive number",
+        ),
+        (
+            "method = \"trr\"\nsigma_g = 0.01\nrow_weights = \"noise\"",
+            "sigma_m",
+            "missing",
+        ),
+        (
+            "method = \"trr\"\nobjective = \"tilted\"",
+            "objective",
+            "unknown variant `tilted`",
+        ),
+        ("method = \"trr\"\ntol = \"x\"", "tol", "invalid type"),
+        (
+            "method = \"trr\"\njoint_weights = [0.0, 0.0]",
+            "joint_weights",
+            "not both zero",
+        ),
+    ] {
+        let e = MethodPlan::from_table(table(text), "methods[0]").unwrap_err();
+        assert_eq!(e.key.as_deref(), Some(key), "{text}: {e}");
+        assert!(e.problem.contains(problem), "{text}: {e}");
+        assert!(!e.unknown);
+        assert!(
+            e.to_string().starts_with(&format!("methods[0].{key}: ")),
+            "{e}"
+        );
+        let flag = format!("--{}: ", key.replace('_', "-"));
+        assert!(e.for_flags().starts_with(&flag), "{}", e.for_flags());
+    }
+    let e =
+        MethodPlan::from_table(table("method = \"trr\"\nspread = 1.0"), "methods[0]").unwrap_err();
+    assert!(e.unknown && e.key.as_deref() == Some("spread"));
+    assert!(
+        e.expected.iter().any(|k| k == "max_nfev"),
+        "{:?}",
+        e.expected
+    );
+    assert!(e.to_string().contains("its keys: objective, param"), "{e}");
+    assert!(
+        e.for_flags().contains("unknown flag `--spread`")
+            && e.for_flags().contains("--max-nfev")
+            && !e.for_flags().contains("max_nfev"),
+        "{}",
+        e.for_flags()
+    );
+}

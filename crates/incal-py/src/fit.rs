@@ -50,7 +50,7 @@ pub struct Request<'a> {
 /// The method of a `[[methods]]` table (errors name it `calibrate()`, as the CLI names
 /// its flags).
 pub fn plan_of(table: toml::Table) -> Result<MethodPlan, Failure> {
-    MethodPlan::from_table(table, "calibrate()").map_err(Failure::Input)
+    MethodPlan::from_table(table, "calibrate()").map_err(|e| Failure::Input(e.to_string()))
 }
 
 /// `incal calibrate` without the files: the same plan, checks, fit, notes and verdict.

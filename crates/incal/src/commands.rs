@@ -669,9 +669,18 @@ pub fn calibrate(a: &CalibrateArgs) -> Result<()> {
     let r = &fit.report;
     let (it, nfev, njev) = r.totals();
     let mut out = std::io::stdout().lock();
+    // the positions the method used: one set for a tilt or azimuth objective
+    let positions = match (plan.spec.objective(), &a.azimuth_data) {
+        (Some(calib::Objective::Tilt), _) => format!("{} tilt positions", tilt.len()),
+        (Some(calib::Objective::Azimuth), _) => format!("{} azimuth positions", azimuth.len()),
+        (_, None) if azimuth.len() == tilt.len() => {
+            format!("{} positions (tilt and azimuth)", tilt.len())
+        }
+        _ => format!("{} tilt + {} azimuth positions", tilt.len(), azimuth.len()),
+    };
     writeln!(
         out,
-        "{} ({}), {} tilt + {} azimuth positions",
+        "{} ({}), {positions}",
         plan.label,
         if r.method == "rbf" {
             format!("input {}, design {}", r.objective, r.parameterisation)
@@ -681,23 +690,35 @@ pub fn calibrate(a: &CalibrateArgs) -> Result<()> {
                 r.objective, r.parameterisation
             )
         },
-        tilt.len(),
-        azimuth.len()
     )?;
     writeln!(out, "start: {}", r.start)?;
     for s in &r.stages {
-        writeln!(
-            out,
-            "{}: {} ({} iterations, {} evaluations, {} Jacobians, cost {:.6e} -> {:.6e}, {:.2} ms)",
-            s.stage,
-            s.status,
-            s.iterations,
-            s.nfev,
-            s.njev,
-            s.initial_cost,
-            s.final_cost,
-            s.time_s * 1e3
-        )?;
+        if s.solver == "rbf" {
+            // a linear solve of the output layer: no iterations or evaluations to count
+            writeln!(
+                out,
+                "{}: {} (training mean square error {:.3e}, {:.2} ms)",
+                s.stage,
+                s.status,
+                s.final_cost,
+                s.time_s * 1e3
+            )?;
+        } else if s.iterations == 0 && s.njev == 0 {
+            writeln!(out, "{}: {} ({:.2} ms)", s.stage, s.status, s.time_s * 1e3)?;
+        } else {
+            writeln!(
+                out,
+                "{}: {} ({} iterations, {} evaluations, {} Jacobians, cost {:.6e} -> {:.6e}, {:.2} ms)",
+                s.stage,
+                s.status,
+                s.iterations,
+                s.nfev,
+                s.njev,
+                s.initial_cost,
+                s.final_cost,
+                s.time_s * 1e3
+            )?;
+        }
     }
     let _ = (it, nfev, njev);
     if let Some(id) = &r.identifiability {

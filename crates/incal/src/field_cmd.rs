@@ -416,7 +416,7 @@ pub fn calibrate_field(a: &CalibrateFieldArgs) -> Result<()> {
     match &cal.solve {
         Some(s) => {
             o += &format!(
-                "solve: {} ({:?}) after {} iterations, {} evaluations; cost {:.3e} -> {:.3e}, optimality {:.1e}; {} residuals, {} parameters\n",
+                "solve: {} ({}) after {} iterations, {} evaluations; cost {:.3e} -> {:.3e}, optimality {:.1e}; {} residuals, {} parameters\n",
                 if s.converged {
                     "converged"
                 } else {
@@ -481,7 +481,7 @@ fn selection_text(cal: &FieldCalibration) -> String {
     );
     for b in &s.bases {
         o += &format!(
-            "  base {:?}: one-step LOO {:.4} +- {:.4} deg\n",
+            "  base {}: one-step LOO {:.4} +- {:.4} deg\n",
             b.loss, b.loo_deg, b.se_deg
         );
     }
@@ -574,7 +574,7 @@ pub fn loo(a: &LooArgs) -> Result<()> {
             "order": l.order,
             "nested": l.nested.is_some(),
             "model": cal.candidate.to_string(),
-            "per_fold_model": l.nested.as_ref().map(|n| n.per_fold.iter().map(|p| format!("{} ({:?})", p.chosen, p.loss)).collect::<Vec<_>>()),
+            "per_fold_model": l.nested.as_ref().map(|n| n.per_fold.iter().map(|p| format!("{} ({})", p.chosen, p.loss)).collect::<Vec<_>>()),
             "temperature": f.temperature.order.name(),
             "t0_c": cal.temperature.as_ref().map(|t| t.t0_c),
             "loo_mean_deg": l.accuracy_deg,
@@ -630,7 +630,7 @@ pub fn loo(a: &LooArgs) -> Result<()> {
     if let Some(n) = &l.nested {
         for p in &n.per_fold {
             o += &format!(
-                "  fold {:2} (group {}): {:.4} deg, {} ({:?})\n",
+                "  fold {:2} (group {}): {:.4} deg, {} ({})\n",
                 p.index, p.group, p.error_deg, p.chosen, p.loss
             );
         }

@@ -439,9 +439,15 @@ fn error_chains_do_not_repeat_their_text() {
         .output()
         .unwrap();
     assert!(out.status.success());
-    for (flags, needle) in [
-        (vec!["--tol", "1e-30"], "must be >= machine epsilon"),
-        (vec!["--max-nfev", "0"], "max_nfev must be >= 1"),
+    // the solver's own check (its message prefixed once), and a setting refused before any
+    // solver runs, naming the flag
+    for (flags, needle, solver) in [
+        (vec!["--tol", "1e-30"], "must be >= machine epsilon", 1),
+        (
+            vec!["--max-nfev", "0"],
+            "--max-nfev: must be at least 1, got 0",
+            0,
+        ),
     ] {
         let out = incal()
             .arg("calibrate")
@@ -455,6 +461,6 @@ fn error_chains_do_not_repeat_their_text() {
         assert_eq!(out.status.code(), Some(1), "{flags:?}");
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(err.matches(needle).count(), 1, "{err}");
-        assert_eq!(err.matches("TRR solver").count(), 1, "{err}");
+        assert_eq!(err.matches("TRR solver").count(), solver, "{err}");
     }
 }
