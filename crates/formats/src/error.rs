@@ -350,6 +350,25 @@ pub fn excerpt(s: &str, max: usize) -> String {
     out
 }
 
+/// A parser's message about `text` at byte `offset` (e.g. a TOML error's span), as incal
+/// shows it: `line L, column C (`the line`): message`, the line and the message through
+/// [`excerpt`] (escaped, at most 80 and 200 characters), so an error never echoes NUL
+/// bytes or a 300-digit number back whole.
+pub fn source_message(text: &str, offset: Option<usize>, message: &str) -> String {
+    let message = excerpt(message.trim_end(), 200);
+    let Some(at) = offset.filter(|&o| o <= text.len() && text.is_char_boundary(o)) else {
+        return message;
+    };
+    let line_start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+    let line = 1 + text[..line_start].matches('\n').count();
+    let column = 1 + text[line_start..at].chars().count();
+    let src = text[line_start..].lines().next().unwrap_or("").trim();
+    format!(
+        "line {line}, column {column} (`{}`): {message}",
+        excerpt(src, 80)
+    )
+}
+
 /// The first NUL byte or invalid UTF-8 sequence of `bytes`: `Err((offset, is_nul))`.
 pub(crate) fn check_text(bytes: &[u8]) -> std::result::Result<&str, (usize, bool)> {
     if let Some(i) = bytes.iter().position(|&b| b == 0) {

@@ -121,6 +121,35 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Vec<StandRow>, StandError> {
     Ok(rows)
 }
 
+/// The first row [`read`] would refuse, as (1-based position, what is wrong): raw
+/// readings finite with |value| <= [`MAX_READING`], a finite temperature, finite angles. A
+/// writer checks its rows with it, so incal never writes a stand file it cannot read back.
+pub fn check_rows(rows: &[StandRow]) -> Option<(usize, String)> {
+    for (i, r) in rows.iter().enumerate() {
+        for (name, v) in HEADER[..6].iter().zip(r.g.iter().chain(r.m.iter())) {
+            if !(v.is_finite() && v.abs() <= MAX_READING) {
+                return Some((
+                    i + 1,
+                    format!("{name} = {v:e} is beyond |value| <= {MAX_READING:e}"),
+                ));
+            }
+        }
+        for (name, v) in [
+            ("temp_c", r.temp_c),
+            ("inc_deg", Some(r.inc_deg)),
+            ("az_deg", Some(r.az_deg)),
+            ("tf_deg", r.tf_deg),
+        ] {
+            if let Some(v) = v
+                && !v.is_finite()
+            {
+                return Some((i + 1, format!("{name} = {v} is not finite")));
+            }
+        }
+    }
+    None
+}
+
 /// Stand rows as CSV text (round-trip exact floats, so the same seed gives the same bytes).
 pub fn to_csv(rows: &[StandRow]) -> String {
     let mut s = HEADER.join(",");

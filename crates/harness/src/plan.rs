@@ -547,7 +547,7 @@ impl PlanBuilder {
     pub fn from_toml(text: &str, source: &str) -> Result<Self> {
         let doc: Document = toml::from_str(text).map_err(|e| Error::Parse {
             file: source.into(),
-            message: e.to_string().trim_end().to_string(),
+            message: formats::error::source_message(text, e.span().map(|s| s.start), e.message()),
         })?;
         Ok(Self {
             doc,

@@ -321,3 +321,28 @@ fn setting_errors_name_the_key_as_typed() {
         e.for_flags()
     );
 }
+
+/// A TOML syntax error quotes its line escaped and shortened: no NUL or control byte and no
+/// 300-digit number is echoed back whole.
+#[test]
+fn toml_errors_quote_the_line_escaped_and_shortened() {
+    let digits = "1".repeat(300);
+    let e = Plan::from_toml(
+        &format!("name = \"t\"\n[scenario]\ntrain_positions = {digits}\n"),
+        "t.toml",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.starts_with("t.toml: line 3, column 19 (`train_positions = 111"),
+        "{e}"
+    );
+    assert!(e.contains("...") && !e.contains(&digits[..100]), "{e}");
+    assert!(e.len() < 400, "{} characters: {e}", e.len());
+    let e = Plan::from_toml("name = \"b\u{1}\u{0}\"\n", "t.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("line 1, column"), "{e}");
+    assert!(!e.chars().any(|c| c.is_control() && c != '\n'), "{e:?}");
+    assert!(e.contains("\\u{1}"), "{e}");
+}

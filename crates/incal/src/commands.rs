@@ -212,8 +212,8 @@ pub struct SweepArgs {
     #[arg(long, default_value_t = 30.0, requires = "plan")]
     pub target_minutes: f64,
     /// With --plan: cores each shard's task gets.
-    #[arg(long, default_value_t = 1, requires = "plan")]
-    pub cores_per_shard: usize,
+    #[arg(long, default_value_t = 1, requires = "plan", value_parser = clap::value_parser!(u32).range(1..=4096))]
+    pub cores_per_shard: u32,
 }
 
 /// Arguments of `incal bound`.
@@ -381,6 +381,12 @@ pub fn simulate(a: &SimulateArgs) -> Result<()> {
             tf_deg: Some(p.tf_ref_deg),
         })
         .collect();
+    if let Some((pos, what)) = stand::check_rows(&rows) {
+        bail!(
+            "{}: the simulated position {pos} has {what}, which no stand file may hold: check the scenario's noise and error magnitudes (noise.sigma_g, noise.sigma_m, ...)",
+            a.experiment.display()
+        );
+    }
     match &a.out {
         Some(path) => {
             stand::write(path, &rows).with_context(|| format!("writing {}", path.display()))?;
@@ -870,7 +876,12 @@ pub fn sweep_sharded(a: &SweepArgs) -> Result<()> {
             );
         }
         let measured = CostModel::measure(&plan, 3)?;
-        let n = shard::shards_needed(&plan, &measured, a.target_minutes * 60.0, a.cores_per_shard);
+        let n = shard::shards_needed(
+            &plan,
+            &measured,
+            a.target_minutes * 60.0,
+            a.cores_per_shard as usize,
+        );
         let mut t = harness::table::Table::new(&["method", "ms per trial (mean over cells)"]);
         let n_c = plan.cells.len().max(1) as f64;
         for (m, label) in plan.rows().iter().enumerate() {

@@ -464,3 +464,43 @@ fn error_chains_do_not_repeat_their_text() {
         assert_eq!(err.matches("TRR solver").count(), solver, "{err}");
     }
 }
+
+/// `simulate` never writes a stand file its own reader refuses, and `--plan` refuses zero
+/// cores per shard (issue 21 item 12).
+#[test]
+fn simulate_refuses_unreadable_readings_and_plan_refuses_zero_cores() {
+    let d = tempfile::tempdir().unwrap();
+    let exp = d.path().join("e.toml");
+    std::fs::write(&exp, "name = \"e\"\n[scenario]\nnoise.sigma_g = 1e300\n").unwrap();
+    let out = d.path().join("s.csv");
+    let o = incal()
+        .args(["simulate", "--experiment"])
+        .arg(&exp)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("e.toml") && err.contains("noise.sigma_g") && err.contains("1e15"),
+        "{err}"
+    );
+    assert!(!out.exists(), "nothing written");
+    let o = incal()
+        .args([
+            "sweep",
+            "experiments/paper.toml",
+            "--plan",
+            "--cores-per-shard",
+            "0",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "clap's usage error");
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("--cores-per-shard"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}

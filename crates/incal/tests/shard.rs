@@ -190,7 +190,7 @@ fn merge_refuses_missing_duplicated_and_foreign_shards_naming_them() {
     let d = tmp.path();
     std::fs::write(d.join("tiny.toml"), TINY).unwrap();
     std::fs::write(d.join("other.toml"), TINY.replace("seed = 11", "seed = 12")).unwrap();
-    let dirs = shards(d, "tiny.toml", 3, "s");
+    shards(d, "tiny.toml", 3, "s");
     incal(
         d,
         &["sweep", "other.toml", "--shard", "1/3", "--out", "foreign"],
@@ -237,7 +237,7 @@ fn merge_refuses_missing_duplicated_and_foreign_shards_naming_them() {
         msg.contains("s2: records.csv does not match its manifest"),
         "{msg}"
     );
-    let dirs = shards(d, "tiny.toml", 3, "t");
+    shards(d, "tiny.toml", 3, "t");
     // an edited experiment.toml in a shard listed after the first: its checksum names it
     let exp = d.join("t2/experiment.toml");
     let edited = format!("{}\n# edited\n", String::from_utf8_lossy(&read(&exp)));
@@ -264,7 +264,6 @@ fn merge_refuses_missing_duplicated_and_foreign_shards_naming_them() {
         msg.contains("t2") && msg.contains("experiment.toml differs from t0/experiment.toml"),
         "{msg}"
     );
-    let _ = dirs;
     // not a shard at all
     let e = incal(d, &["merge", "s0", "nowhere", "--out", "m"]).failure();
     assert!(
@@ -273,5 +272,4 @@ fn merge_refuses_missing_duplicated_and_foreign_shards_naming_them() {
         stderr(&e)
     );
     assert!(!d.join("m").exists(), "nothing written on a refused merge");
-    let _ = dirs;
 }

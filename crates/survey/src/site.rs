@@ -174,17 +174,10 @@ impl Site {
     }
 }
 
-/// A TOML error's message with the line it points at (`line 3 (`b_nt = "x"`): ...`), so a
-/// bad value names its key.
+/// A TOML error's message with the line it points at (`line 3, column 8 (`b_nt = "x"`):
+/// ...`), so a bad value names its key.
 pub(crate) fn toml_message(e: &toml::de::Error, text: &str) -> String {
-    match e.span() {
-        Some(span) if span.start < text.len() => {
-            let line = 1 + text[..span.start].matches('\n').count();
-            let src = text.lines().nth(line - 1).unwrap_or("").trim();
-            format!("line {line} (`{src}`): {}", e.message())
-        }
-        _ => e.message().to_string(),
-    }
+    formats::error::source_message(text, e.span().map(|s| s.start), e.message())
 }
 
 #[cfg(test)]
