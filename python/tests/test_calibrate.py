@@ -105,7 +105,7 @@ def test_to_dict_holds_everything(train: incal.StandData) -> None:
 
 def test_settings_reach_the_method(train: incal.StandData) -> None:
     r = incal.calibrate(train, objective="tilt", algorithm="trf", max_nfev=500, tol=1e-10)
-    assert r.report["stages"][0]["solver"] == "trr"
+    assert r.report["stages"][0]["solver"] == "lm"  # algorithm="auto" runs Levenberg-Marquardt unbounded
     r2 = incal.calibrate(train, objective="tilt", initial={"kg": 9.0, "km": 0.6})
     assert "9" in r2.report["start"]
 

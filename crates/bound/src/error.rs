@@ -29,7 +29,8 @@ pub enum Error {
     },
     /// The vector fit needs the toolface of every position.
     #[error(
-        "position {position} has no recorded toolface: the vector calibration needs the full attitude (INC, AZ and TF) of every stand position (record `tf_deg`, or use an angle method)"
+        "position {} (1-based) has no recorded toolface: the vector calibration needs the full attitude (INC, AZ and TF) of every stand position (record `tf_deg`, or use an angle method)",
+        .position + 1
     )]
     ToolfaceMissing {
         /// Index of the position (0-based).

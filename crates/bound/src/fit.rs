@@ -37,7 +37,10 @@ fn check_inputs(
     for (i, (a, b)) in x.iter().zip(readings).enumerate() {
         if let Some(v) = a.iter().chain(b.iter()).find(|v| !v.is_finite()) {
             return Err(Error::NonFinite {
-                what: format!("the reference vector or reading of position {i}"),
+                what: format!(
+                    "the reference vector or reading of position {} (1-based)",
+                    i + 1
+                ),
                 value: *v,
             });
         }

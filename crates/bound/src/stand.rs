@@ -129,7 +129,7 @@ impl Stand {
             for v in [p.inc, p.az, p.tf] {
                 if !v.is_finite() {
                     return Err(Error::NonFinite {
-                        what: format!("an angle of stand position {i}"),
+                        what: format!("an angle of stand position {} (1-based)", i + 1),
                         value: v,
                     });
                 }

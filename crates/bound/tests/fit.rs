@@ -92,11 +92,11 @@ fn too_few_or_mismatched_positions_and_missing_toolfaces() {
     obs[7].tf = None;
     let e = fit_probe(Parameterisation::Full, &obs, &field()).unwrap_err();
     assert_eq!(e, Error::ToolfaceMissing { position: 7 });
-    assert!(e.to_string().contains("position 7"), "{e}");
+    assert!(e.to_string().contains("position 8 (1-based)"), "{e}");
     let mut bad = t.train_tilt.observations();
     bad[2].g.x = f64::NAN;
     let e = fit_probe(Parameterisation::Full, &bad, &field()).unwrap_err();
-    assert!(e.to_string().contains("position 2"), "{e}");
+    assert!(e.to_string().contains("position 3 (1-based)"), "{e}");
 }
 
 /// The residual noise estimate recovers the simulated sigma: over 200 positions there are

@@ -194,7 +194,7 @@ impl Method for FieldMethod {
                 } else {
                     "joint refinement (magnitudes, dip)".into()
                 },
-                solver: "trr".into(),
+                solver: crate::report::solver_name(s.method).into(),
                 iterations: s.iterations,
                 nfev: s.nfev,
                 njev: s.iterations,

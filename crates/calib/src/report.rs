@@ -9,7 +9,9 @@ use serde::{Deserialize, Serialize};
 pub struct SolverReport {
     /// Which stage (`tilt`, `azimuth`, `joint`, `stage 1: tilt`, ...).
     pub stage: String,
-    /// Which solver (`trr`, `sqp`, ...).
+    /// Which solver ran: `lm` (Levenberg-Marquardt) or `trf` (Trust-Region-Reflective) for
+    /// the trr crate's least squares (Method I's `algorithm = "auto"` runs `lm` when nothing
+    /// is bounded), `sqp`, `rbf`, or the closed form's name.
     pub solver: String,
     /// Outer iterations.
     pub iterations: usize,
@@ -57,7 +59,7 @@ impl SolverReport {
     pub fn from_trr(stage: &str, rep: &trr::Report, time_s: f64) -> Self {
         Self {
             stage: stage.into(),
-            solver: "trr".into(),
+            solver: solver_name(rep.method).into(),
             iterations: rep.iterations,
             nfev: rep.nfev + rep.nfev_jac,
             njev: rep.njev,
@@ -69,6 +71,15 @@ impl SolverReport {
             success: rep.status.is_success(),
             time_s,
         }
+    }
+}
+
+/// The name a report gives trr's algorithm: `lm` (Levenberg-Marquardt) or `trf`
+/// (Trust-Region-Reflective), scipy's names.
+pub fn solver_name(method: trr::Method) -> &'static str {
+    match method {
+        trr::Method::Lm => "lm",
+        trr::Method::Trf | trr::Method::Auto => "trf",
     }
 }
 

@@ -217,7 +217,7 @@ fn bad_data_is_refused_before_solving() {
         .unwrap_err();
     assert_eq!(
         e.to_string(),
-        "position 3: a reading or reference angle of the tilt set is not finite"
+        "position 4 (1-based, in the order given): a reading or reference angle of the tilt set is not finite"
     );
 }
 

@@ -212,6 +212,8 @@ pub struct GroupDirection {
 pub struct SolveSummary {
     /// trr's status.
     pub status: trr::Status,
+    /// The algorithm trr ran (`Trf` or `Lm`).
+    pub method: trr::Method,
     /// Whether a convergence test stopped it.
     pub converged: bool,
     /// Outer iterations.
@@ -724,6 +726,7 @@ pub(crate) fn refine(
     Ok(SolveSummary {
         converged: rep.status.is_success(),
         status: rep.status,
+        method: rep.method,
         iterations: rep.iterations,
         nfev: rep.nfev,
         initial_cost: rep.initial_cost,

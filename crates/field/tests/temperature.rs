@@ -195,7 +195,8 @@ fn temperature_errors_are_clear() {
         "{e}"
     );
     assert!(
-        e.to_string().contains("shot 7 has no temperature (temp_c)"),
+        e.to_string()
+            .contains("shot 8 (1-based) has no temperature (temp_c)"),
         "{e}"
     );
     // Without temperature terms the temperatures are not needed.

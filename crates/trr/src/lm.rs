@@ -583,6 +583,7 @@ impl LmEngine {
                 max_nfev: self.max_nfev,
             }),
             initial_cost: self.initial_cost,
+            method: crate::Method::Lm,
         }
     }
 }

@@ -101,4 +101,7 @@ pub struct Report {
     pub status: Status,
     /// Cost at the starting point.
     pub initial_cost: f64,
+    /// The algorithm that ran: [`crate::Method::Trf`] or [`crate::Method::Lm`], never
+    /// `Auto` (resolved before the first step).
+    pub method: crate::Method,
 }

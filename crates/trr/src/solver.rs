@@ -516,6 +516,7 @@ impl Engine {
                 max_nfev: self.max_nfev,
             }),
             initial_cost: self.initial_cost,
+            method: crate::Method::Trf,
         }
     }
 }
