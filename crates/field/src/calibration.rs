@@ -668,7 +668,7 @@ pub(crate) fn build(
         }),
     };
     let mut solve = if opts.stage == Stage::Joint {
-        Some(refine(&mut inner, None, opts)?)
+        Some(refine(&mut inner, &[], opts)?)
     } else {
         None
     };
@@ -683,13 +683,13 @@ pub(crate) fn build(
                 eliminate: true,
                 ..inner.layout
             };
-            let prob = Joint::new(&inner.data, le, None, Vector3::z());
+            let prob = Joint::new(&inner.data, le, &[], Vector3::z());
             let (rg, rm) = prob.magnitude_rms(&le.reduce(&inner.x));
             if rg > 0.0 && rm > 0.0 {
                 let rho = (rm / rg).clamp(0.1, 10.0);
                 inner.data.weights = crate::joint::weights(dip, rho);
                 inner.base.rho = rho;
-                let s = refine(&mut inner, None, opts)?;
+                let s = refine(&mut inner, &[], opts)?;
                 inner.base.sigma = sigma_of(&s, n_groups);
                 solve = Some(s);
             }
@@ -700,7 +700,7 @@ pub(crate) fn build(
             let f = CAUCHY_C * inner.base.sigma.max(1e-9);
             inner.data.loss_scale = f;
             inner.base.loss_scale = f;
-            solve = Some(refine(&mut inner, None, opts)?);
+            solve = Some(refine(&mut inner, &[], opts)?);
         }
     }
     assemble(inner, axis, opts.stage, solve, &prep.counts)
@@ -713,12 +713,9 @@ fn sigma_of(s: &SolveSummary, n_groups: usize) -> f64 {
     (2.0 * s.cost / dof as f64).sqrt()
 }
 
-/// Run the joint refinement from `inner.x` (leaving out shot `skip`), updating `inner.x`.
-pub(crate) fn refine(
-    inner: &mut Inner,
-    skip: Option<usize>,
-    opts: &Options,
-) -> Result<SolveSummary> {
+/// Run the joint refinement from `inner.x` (leaving out the shots `skip`), updating
+/// `inner.x`.
+pub(crate) fn refine(inner: &mut Inner, skip: &[usize], opts: &Options) -> Result<SolveSummary> {
     let l = inner.layout;
     let le = Layout {
         eliminate: true,
@@ -1054,7 +1051,7 @@ impl FieldCalibration {
         } else {
             (inn.x.clone(), l)
         };
-        let prob = Joint::new(&inn.data, layout, None, pr.p);
+        let prob = Joint::new(&inn.data, layout, &[], pr.p);
         let (m, n) = trr::Problem::dims(&prob);
         let mut r = vec![0.0; m];
         let mut jac = vec![0.0; m * n];

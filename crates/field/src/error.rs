@@ -183,6 +183,30 @@ pub enum Error {
          fitted on"
     )]
     NotJoint,
+    /// Every shot of a group is an exact copy of the held-out one: the leave-one-out has
+    /// nothing to compare it with.
+    #[error(
+        "group {group}: shot {index} and every other shot of its group are identical readings (exact duplicates): the leave-one-out has no other shot of the group to compare it with; remove the duplicates or take the group's shots again, rolled"
+    )]
+    DuplicateGroup {
+        /// The group id.
+        group: u32,
+        /// The held-out shot.
+        index: usize,
+    },
+    /// No fold of a leave-one-out could be scored (every refit failed to converge, or
+    /// every held-out shot's group is copies of it).
+    #[error(
+        "none of the {folds} leave-one-out folds could be scored ({unconverged} refit(s) did not converge, {no_reference} held-out shot(s) had only copies of themselves in their group): no accuracy can be given"
+    )]
+    NoScoredFold {
+        /// Folds (grouped shots).
+        folds: usize,
+        /// Folds whose refit did not converge.
+        unconverged: usize,
+        /// Folds without another distinct shot in the group.
+        no_reference: usize,
+    },
     /// A non-linear candidate that cannot be fitted (a prior size that is not positive, a
     /// basis outside the supported sizes).
     #[error(

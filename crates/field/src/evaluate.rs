@@ -11,6 +11,20 @@ use model::{BodyAxis, Shot};
 use nalgebra::Vector3;
 use serde::Serialize;
 
+/// How a fold of a leave-one-out ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Fold {
+    /// Refitted and scored: its error counts in the statistics.
+    Ok,
+    /// The refit stopped without converging (its budget): failed, left out of the
+    /// statistics (its error is reported but not used).
+    NotConverged,
+    /// Every other shot of the held-out shot's group is an exact copy of it: nothing to
+    /// compare with, left out of the statistics (its error is NaN, `null` in JSON).
+    NoReference,
+}
+
 /// One held-out shot.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LooShot {
@@ -19,24 +33,37 @@ pub struct LooShot {
     /// Its group id.
     pub group: u32,
     /// Angle between its pointing direction and the mean direction of the rest of its
-    /// group, both with the calibration fitted without it, degrees.
+    /// group, both with the calibration fitted without it (and without its exact
+    /// duplicates), degrees.
     pub error_deg: f64,
+    /// How the fold ended: only [`Fold::Ok`] folds count in the statistics.
+    pub fold: Fold,
+    /// The exact duplicates of the shot (identical readings) left out of its fold with
+    /// it, as input indices.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub duplicates: Vec<usize>,
 }
 
 /// Leave-one-out accuracy.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LooReport {
-    /// Mean error over all grouped shots, degrees: the accuracy.
+    /// Mean error over the scored folds ([`Fold::Ok`]), degrees: the accuracy.
     pub accuracy_deg: f64,
-    /// Root mean square error, degrees.
+    /// Root mean square error over the scored folds, degrees.
     pub rms_deg: f64,
-    /// Largest error, degrees.
+    /// Largest error over the scored folds, degrees.
     pub max_deg: f64,
     /// Every held-out shot, in input order.
     pub shots: Vec<LooShot>,
-    /// Refits whose solver stopped on its budget rather than a convergence test (their
-    /// errors are included: each refit starts at the full-data solution and moves little).
+    /// Folds whose refit stopped on its budget rather than a convergence test: failed,
+    /// out of the statistics.
     pub unconverged: usize,
+    /// Folds without another distinct shot in the group ([`Fold::NoReference`]).
+    pub no_reference: usize,
+    /// Sets of shots with identical readings (g and m equal, every component), as input
+    /// indices: each held-out shot's duplicates are left out of its fold, since they
+    /// would otherwise make the leave-one-out optimistic.
+    pub duplicates: Vec<Vec<usize>>,
     /// Solver iterations over all refits (joint stage).
     pub iterations: usize,
     /// The stage evaluated.
@@ -48,6 +75,68 @@ pub struct LooReport {
     /// With `NonLinear::Auto`: the nested leave-one-out (each fold chooses its own terms
     /// from its training shots).
     pub nested: Option<NestedLoo>,
+}
+
+impl LooReport {
+    /// Folds that were not scored (not converged, or no reference).
+    pub fn failed(&self) -> usize {
+        self.shots.iter().filter(|s| s.fold != Fold::Ok).count()
+    }
+}
+
+/// Sets of shots whose readings are identical (every component of g and m equal), as
+/// sorted input indices, in order of their first shot; shots without a copy are left out.
+pub fn duplicates(shots: &[Shot]) -> Vec<Vec<usize>> {
+    let mut by: std::collections::HashMap<[u64; 6], Vec<usize>> = Default::default();
+    for (i, s) in shots.iter().enumerate() {
+        // +0.0 and -0.0 are the same reading
+        let k = |x: f64| (x + 0.0).to_bits();
+        by.entry([k(s.g.x), k(s.g.y), k(s.g.z), k(s.m.x), k(s.m.y), k(s.m.z)])
+            .or_default()
+            .push(i);
+    }
+    let mut sets: Vec<Vec<usize>> = by.into_values().filter(|v| v.len() > 1).collect();
+    sets.sort();
+    sets
+}
+
+/// For each shot, the other shots with identical readings.
+pub(crate) fn twins(shots: &[Shot]) -> Vec<Vec<usize>> {
+    let mut t = vec![Vec::new(); shots.len()];
+    for set in duplicates(shots) {
+        for &i in &set {
+            t[i] = set.iter().copied().filter(|&j| j != i).collect();
+        }
+    }
+    t
+}
+
+/// Mean, rms and max of the scored folds' errors; an error when none was scored.
+pub(crate) fn fold_stats(folds: &[(f64, Fold)]) -> Result<(f64, f64, f64)> {
+    let ok: Vec<f64> = folds
+        .iter()
+        .filter(|(_, f)| *f == Fold::Ok)
+        .map(|(e, _)| *e)
+        .collect();
+    if ok.is_empty() && !folds.is_empty() {
+        return Err(Error::NoScoredFold {
+            folds: folds.len(),
+            unconverged: folds
+                .iter()
+                .filter(|(_, f)| *f == Fold::NotConverged)
+                .count(),
+            no_reference: folds
+                .iter()
+                .filter(|(_, f)| *f == Fold::NoReference)
+                .count(),
+        });
+    }
+    let n = ok.len().max(1) as f64;
+    Ok((
+        ok.iter().sum::<f64>() / n,
+        (ok.iter().map(|e| e.powi(2)).sum::<f64>() / n).sqrt(),
+        ok.iter().fold(0.0_f64, |a, e| a.max(*e)),
+    ))
 }
 
 /// In-sample figures of a calibration on a set of shots.
@@ -151,6 +240,7 @@ pub fn evaluate(cal: &FieldCalibration, shots: &[Shot]) -> Result<Evaluation> {
 pub fn loo(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<LooReport> {
     if let NonLinear::Auto { .. } = opts.nonlinear {
         let n = crate::select::nested_loo(shots, axis, opts)?;
+        let count = |f: Fold| n.per_fold.iter().filter(|p| p.fold == f).count();
         return Ok(LooReport {
             accuracy_deg: n.mean_deg,
             rms_deg: n.rms_deg,
@@ -162,9 +252,13 @@ pub fn loo(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<LooReport> 
                     index: f.index,
                     group: f.group,
                     error_deg: f.error_deg,
+                    fold: f.fold,
+                    duplicates: f.duplicates.clone(),
                 })
                 .collect(),
-            unconverged: 0,
+            unconverged: count(Fold::NotConverged),
+            no_reference: count(Fold::NoReference),
+            duplicates: duplicates(shots),
             iterations: 0,
             stage: Stage::Joint,
             order: 0,
@@ -176,7 +270,9 @@ pub fn loo(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<LooReport> 
 }
 
 /// Leave-one-out accuracy of an existing calibration `cal` of `shots` (its stage and
-/// non-linear order are used; joint refits start from it).
+/// non-linear order are used; joint refits start from it). Each held-out shot's exact
+/// duplicates are left out of its fold with it; a fold whose refit does not converge is
+/// failed ([`Fold::NotConverged`]) and left out of the statistics.
 pub fn loo_of(
     shots: &[Shot],
     cal: &FieldCalibration,
@@ -193,42 +289,61 @@ pub fn loo_of(
         stage: cal.stage,
         ..opts.clone()
     };
+    let twins = twins(shots);
     let mut out = Vec::new();
-    let mut unconverged = 0;
     let mut iterations = 0;
     for i in 0..shots.len() {
         let Some(k) = prep.group[i] else { continue };
+        let skip: Vec<usize> = std::iter::once(i).chain(twins[i].iter().copied()).collect();
+        if !(0..shots.len()).any(|j| prep.group[j] == Some(k) && !skip.contains(&j)) {
+            // the group is copies of this shot: nothing to refit against or compare with
+            out.push(LooShot {
+                index: i,
+                group: prep.group_ids[k],
+                error_deg: f64::NAN,
+                fold: Fold::NoReference,
+                duplicates: twins[i].clone(),
+            });
+            continue;
+        }
+        let mut fold = Fold::Ok;
         let ci = if cal.stage == Stage::Joint {
             let mut inner = cal.inner.clone();
-            let s = refine(&mut inner, Some(i), &opts)?;
+            let s = refine(&mut inner, &skip, &opts)?;
             if !s.converged {
-                unconverged += 1;
+                fold = Fold::NotConverged;
             }
             iterations += s.iterations;
             assemble(inner, axis, cal.stage, Some(s), &prep.counts)?
         } else {
-            calibrate_prepared(&without(&prep, i), axis, &opts, spec)?
+            calibrate_prepared(&without(&prep, &skip), axis, &opts, spec)?
         };
-        let wi = ci.direction_of(&shots[i].g, &shots[i].m, shots[i].temp_c, i)?;
-        let mut rest = Vector3::zeros();
-        for (j, sj) in shots.iter().enumerate() {
-            if j != i && prep.group[j] == Some(k) {
-                rest += ci.direction_of(&sj.g, &sj.m, sj.temp_c, j)?;
+        let error_deg = match held_out(&ci, shots, i, &skip, |j| prep.group[j] == Some(k))? {
+            Some(e) => e,
+            None => {
+                fold = Fold::NoReference;
+                f64::NAN
             }
-        }
+        };
         out.push(LooShot {
             index: i,
             group: prep.group_ids[k],
-            error_deg: crate::frame::angle(&wi, &rest).to_degrees(),
+            error_deg,
+            fold,
+            duplicates: twins[i].clone(),
         });
     }
-    let n = out.len().max(1) as f64;
+    let folds: Vec<(f64, Fold)> = out.iter().map(|s| (s.error_deg, s.fold)).collect();
+    let (accuracy_deg, rms_deg, max_deg) = fold_stats(&folds)?;
+    let count = |f: Fold| out.iter().filter(|s| s.fold == f).count();
     Ok(LooReport {
-        accuracy_deg: out.iter().map(|s| s.error_deg).sum::<f64>() / n,
-        rms_deg: (out.iter().map(|s| s.error_deg.powi(2)).sum::<f64>() / n).sqrt(),
-        max_deg: out.iter().fold(0.0_f64, |a, s| a.max(s.error_deg)),
+        accuracy_deg,
+        rms_deg,
+        max_deg,
+        unconverged: count(Fold::NotConverged),
+        no_reference: count(Fold::NoReference),
         shots: out,
-        unconverged,
+        duplicates: duplicates(shots),
         iterations,
         stage: cal.stage,
         order,
@@ -236,17 +351,42 @@ pub fn loo_of(
     })
 }
 
-fn without(p: &Prepared, i: usize) -> Prepared {
+/// The angle between shot `i`'s pointing direction and the mean direction of the other
+/// shots `j` of its group (`same_group(j)`) not in `skip`, with `ci`, degrees; `None`
+/// when no such shot is left.
+pub(crate) fn held_out(
+    ci: &FieldCalibration,
+    shots: &[Shot],
+    i: usize,
+    skip: &[usize],
+    same_group: impl Fn(usize) -> bool,
+) -> Result<Option<f64>> {
+    let wi = ci.direction_of(&shots[i].g, &shots[i].m, shots[i].temp_c, i)?;
+    let mut rest = Vector3::zeros();
+    let mut n = 0;
+    for (j, sj) in shots.iter().enumerate() {
+        if j != i && !skip.contains(&j) && same_group(j) {
+            rest += ci.direction_of(&sj.g, &sj.m, sj.temp_c, j)?;
+            n += 1;
+        }
+    }
+    Ok((n > 0).then(|| crate::frame::angle(&wi, &rest).to_degrees()))
+}
+
+/// `p` without the shots `skip`.
+fn without(p: &Prepared, skip: &[usize]) -> Prepared {
     let keep = |v: &Vec<Vector3<f64>>| {
         v.iter()
             .enumerate()
-            .filter(|(j, _)| *j != i)
+            .filter(|(j, _)| !skip.contains(j))
             .map(|(_, x)| *x)
             .collect()
     };
     let mut counts = p.counts.clone();
-    if let Some(k) = p.group[i] {
-        counts[k] -= 1;
+    for &i in skip {
+        if let Some(k) = p.group[i] {
+            counts[k] -= 1;
+        }
     }
     Prepared {
         g: keep(&p.g),
@@ -255,7 +395,7 @@ fn without(p: &Prepared, i: usize) -> Prepared {
             .group
             .iter()
             .enumerate()
-            .filter(|(j, _)| *j != i)
+            .filter(|(j, _)| !skip.contains(j))
             .map(|(_, g)| *g)
             .collect(),
         group_ids: p.group_ids.clone(),
@@ -264,7 +404,7 @@ fn without(p: &Prepared, i: usize) -> Prepared {
             .temps
             .iter()
             .enumerate()
-            .filter(|(j, _)| *j != i)
+            .filter(|(j, _)| !skip.contains(j))
             .map(|(_, t)| *t)
             .collect(),
     }

@@ -353,24 +353,24 @@ impl Layout {
 pub(crate) struct Joint<'a> {
     pub data: &'a Data,
     pub layout: Layout,
-    /// Leave-one-out: this shot is left out.
-    pub skip: Option<usize>,
+    /// Leave-one-out: these shots are left out (the held-out one and its exact duplicates).
+    pub skip: Vec<usize>,
     /// Reference pointing vector of the full layout.
     pub p0: Vector3<f64>,
     m: usize,
 }
 
 impl<'a> Joint<'a> {
-    pub fn new(data: &'a Data, layout: Layout, skip: Option<usize>, p0: Vector3<f64>) -> Self {
+    pub fn new(data: &'a Data, layout: Layout, skip: &[usize], p0: Vector3<f64>) -> Self {
         let m = (0..data.g.len())
-            .filter(|&i| Some(i) != skip)
+            .filter(|i| !skip.contains(i))
             .map(|i| if data.group[i].is_some() { 6 } else { 3 })
             .sum::<usize>()
             + Self::n_penalty(data, &layout);
         Self {
             data,
             layout,
-            skip,
+            skip: skip.to_vec(),
             p0,
             m,
         }
@@ -383,7 +383,7 @@ impl<'a> Joint<'a> {
         let [wg, wm, _, _] = self.data.weights;
         let (mut sg, mut sm, mut n, mut row) = (0.0, 0.0, 0usize, 0);
         for i in 0..self.data.g.len() {
-            if Some(i) == self.skip {
+            if self.skip.contains(&i) {
                 continue;
             }
             sg += (r[row] / wg).powi(2);
@@ -440,7 +440,7 @@ impl<'a> Joint<'a> {
         let mut members: Vec<Vec<(usize, Vector3<f64>)>> = vec![Vec::new(); l.n_groups];
         let mut row = 0;
         for i in 0..self.data.g.len() {
-            if Some(i) == self.skip {
+            if self.skip.contains(&i) {
                 continue;
             }
             let dt = self.data.dt(i);
@@ -591,7 +591,7 @@ impl<'a> Joint<'a> {
         if [wg, wm, wdip, wdir] != [1.0; 4] {
             let mut row = 0;
             for i in 0..self.data.g.len() {
-                if Some(i) == self.skip {
+                if self.skip.contains(&i) {
                     continue;
                 }
                 let nr = if self.data.group[i].is_some() { 6 } else { 3 };
@@ -824,7 +824,7 @@ mod tests {
                 full,
             };
             let (data, x, p0) = problem(seed, layout);
-            let prob = Joint::new(&data, layout, skip, p0);
+            let prob = Joint::new(&data, layout, skip.as_slice(), p0);
             let (m, n) = trr::Problem::dims(&prob);
             let mut r = vec![0.0; m];
             let mut jac = vec![0.0; m * n];

@@ -16,7 +16,9 @@ pub use calibration::{
     SensorNoise, SolveSummary, Stage, Start, calibrate, calibrate_ungrouped, refine_from,
 };
 pub use error::{Error, Result};
-pub use evaluate::{Evaluation, GroupSpread, LooReport, LooShot, evaluate, loo, loo_of};
+pub use evaluate::{
+    Evaluation, Fold, GroupSpread, LooReport, LooShot, duplicates, evaluate, loo, loo_of,
+};
 pub use frame::{Pointing, World};
 pub use select::{
     CandidateScore, NestedFold, NestedLoo, SelectionReport, calibrate_candidate, effective_df,

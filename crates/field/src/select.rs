@@ -21,6 +21,7 @@ use crate::calibration::{
     calibrate_prepared, prepare, refine, write_back,
 };
 use crate::error::{Error, Result};
+use crate::evaluate::Fold;
 use crate::joint::{Joint, Layout};
 use crate::terms::{Candidate, TermsSpec, candidates};
 use model::{BodyAxis, Shot};
@@ -169,7 +170,7 @@ pub const SCREEN_TOL: f64 = 1e-7;
 /// The joint refinement of `cal` again from its solution, at `opts.tol`.
 fn polish(cal: &FieldCalibration, opts: &Options) -> Result<FieldCalibration> {
     let mut inner = cal.inner.clone();
-    let s = refine(&mut inner, None, opts)?;
+    let s = refine(&mut inner, &[], opts)?;
     let counts: Vec<usize> = cal.groups.iter().map(|g| g.shots).collect();
     let mut out = assemble(inner, cal.axis, Stage::Joint, Some(s), &counts)?;
     out.candidate = cal.candidate;
@@ -210,12 +211,15 @@ pub fn one_step_loo(cal: &FieldCalibration, shots: &[Shot], axis: BodyAxis) -> R
     };
     let x0 = le.reduce(&inner.x);
     let counts: Vec<usize> = cal.groups.iter().map(|g| g.shots).collect();
+    let twins = crate::evaluate::twins(shots);
     let mut out = Vec::new();
     for (i, s) in shots.iter().enumerate() {
-        if s.group.is_none() {
+        let Some(group) = s.group else {
             continue;
-        }
-        let prob = Joint::new(&inner.data, le, Some(i), Vector3::z());
+        };
+        // the held-out shot and its exact duplicates, which would otherwise vouch for it
+        let skip: Vec<usize> = std::iter::once(i).chain(twins[i].iter().copied()).collect();
+        let prob = Joint::new(&inner.data, le, &skip, Vector3::z());
         let (m, n) = trr::Problem::dims(&prob);
         let mut r = vec![0.0; m];
         let mut jac = vec![0.0; m * n];
@@ -246,7 +250,11 @@ pub fn one_step_loo(cal: &FieldCalibration, shots: &[Shot], axis: BodyAxis) -> R
         let mut inn = inner.clone();
         write_back(&mut inn.x, l, &x1, dip, &groups);
         let ci = assemble(inn, axis, Stage::Joint, None, &counts)?;
-        out.push(held_out_error(&ci, shots, i)?);
+        let same = |j: usize| shots[j].group == Some(group);
+        out.push(
+            crate::evaluate::held_out(&ci, shots, i, &skip, same)?
+                .ok_or(Error::DuplicateGroup { group, index: i })?,
+        );
     }
     Ok(out)
 }
@@ -271,7 +279,7 @@ pub fn effective_df(cal: &FieldCalibration) -> f64 {
         eliminate: true,
         ..l
     };
-    let prob = Joint::new(&inner.data, le, None, Vector3::z());
+    let prob = Joint::new(&inner.data, le, &[], Vector3::z());
     let (m, n) = trr::Problem::dims(&prob);
     let mut r = vec![0.0; m];
     let mut jac = vec![0.0; m * n];
@@ -521,6 +529,11 @@ pub struct NestedFold {
     pub chosen: Candidate,
     /// The loss of the fold's fit.
     pub loss: FitLoss,
+    /// How the fold ended: only [`Fold::Ok`] folds count in the statistics.
+    pub fold: Fold,
+    /// The held-out shot's exact duplicates, left out of the fold with it.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub duplicates: Vec<usize>,
 }
 
 /// The leave-one-out of a whole calibration procedure, selection included.
@@ -545,29 +558,52 @@ pub struct NestedLoo {
 pub fn nested_loo(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<NestedLoo> {
     opts.check()?;
     prepare(shots, true)?;
+    let twins = crate::evaluate::twins(shots);
     let mut per_fold = Vec::new();
     for (i, s) in shots.iter().enumerate() {
         let Some(group) = s.group else { continue };
+        let skip: Vec<usize> = std::iter::once(i).chain(twins[i].iter().copied()).collect();
+        let same = |j: usize| shots[j].group == Some(group);
+        if !(0..shots.len()).any(|j| same(j) && !skip.contains(&j)) {
+            per_fold.push(NestedFold {
+                index: i,
+                group,
+                error_deg: f64::NAN,
+                chosen: Candidate::LINEAR,
+                loss: FitLoss::LeastSquares,
+                fold: Fold::NoReference,
+                duplicates: twins[i].clone(),
+            });
+            continue;
+        }
         let train: Vec<Shot> = shots
             .iter()
             .enumerate()
-            .filter(|(j, _)| *j != i)
+            .filter(|(j, _)| !skip.contains(j))
             .map(|(_, s)| *s)
             .collect();
         let cal = crate::calibrate(&train, axis, opts)?;
+        let converged = cal.solve.as_ref().is_none_or(|s| s.converged);
         per_fold.push(NestedFold {
             index: i,
             group,
-            error_deg: held_out_error(&cal, shots, i)?,
+            error_deg: crate::evaluate::held_out(&cal, shots, i, &skip, same)?.unwrap_or(f64::NAN),
             chosen: cal.candidate,
             loss: cal.loss(),
+            fold: if converged {
+                Fold::Ok
+            } else {
+                Fold::NotConverged
+            },
+            duplicates: twins[i].clone(),
         });
     }
-    let n = per_fold.len().max(1) as f64;
+    let folds: Vec<(f64, Fold)> = per_fold.iter().map(|f| (f.error_deg, f.fold)).collect();
+    let (mean_deg, rms_deg, max_deg) = crate::evaluate::fold_stats(&folds)?;
     Ok(NestedLoo {
-        mean_deg: per_fold.iter().map(|f| f.error_deg).sum::<f64>() / n,
-        rms_deg: (per_fold.iter().map(|f| f.error_deg.powi(2)).sum::<f64>() / n).sqrt(),
-        max_deg: per_fold.iter().fold(0.0_f64, |a, f| a.max(f.error_deg)),
+        mean_deg,
+        rms_deg,
+        max_deg,
         nonlinear_folds: per_fold.iter().filter(|f| !f.chosen.is_linear()).count(),
         per_fold,
     })

@@ -188,3 +188,62 @@ fn a_single_reading_with_parallel_fields() {
     assert!(matches!(e, Error::ShotFieldsParallel { .. }), "{e}");
     let _ = Matrix3::<f64>::identity();
 }
+
+/// Every shot twice gives the leave-one-out of every shot once: a held-out shot's exact
+/// copy leaves its fold with it (else the copy vouches for it), and doubling every other
+/// shot's residuals leaves the least-squares minimum where it was, so the refits differ
+/// only by where the solver stops (its tolerance, 1e-10 relative in cost): 1e-6 deg is
+/// five orders below the accuracy measured (about 0.05 deg here) and far above that.
+#[test]
+fn duplicated_shots_give_the_loo_of_the_shots_once() {
+    let (_, s) = usual(3);
+    let once = loo(&s, BodyAxis::Y, &Options::default()).unwrap();
+    let twice: Vec<Shot> = s.iter().flat_map(|x| [*x, *x]).collect();
+    let two = loo(&twice, BodyAxis::Y, &Options::default()).unwrap();
+    let d = (two.accuracy_deg - once.accuracy_deg).abs();
+    assert!(
+        d < 1e-6,
+        "twice {} vs once {} deg",
+        two.accuracy_deg,
+        once.accuracy_deg
+    );
+    assert_eq!(two.shots.len(), 2 * once.shots.len());
+    for (a, b) in two.shots.iter().zip(once.shots.iter().flat_map(|x| [x, x])) {
+        assert!((a.error_deg - b.error_deg).abs() < 1e-6, "{a:?} vs {b:?}");
+    }
+}
+
+/// Duplicates are reported as data; a group made of copies of one shot has nothing to
+/// compare a held-out shot with: its folds are failed, out of the mean.
+#[test]
+fn duplicates_are_reported_and_a_group_of_copies_is_not_scored() {
+    let (_, mut s) = usual(3);
+    let first = s.iter().position(|x| x.group == Some(1)).unwrap();
+    let g1: Vec<usize> = (0..s.len()).filter(|&i| s[i].group == Some(1)).collect();
+    for &i in &g1 {
+        s[i] = s[first];
+    }
+    let l = loo(&s, BodyAxis::Y, &Options::default()).unwrap();
+    assert_eq!(l.duplicates, vec![g1.clone()]);
+    for f in &l.shots {
+        if f.group == 1 {
+            assert_eq!(f.fold, field::Fold::NoReference, "{f:?}");
+            assert!(f.error_deg.is_nan());
+        } else {
+            assert_eq!(f.fold, field::Fold::Ok, "{f:?}");
+        }
+    }
+    assert_eq!(l.no_reference, g1.len());
+    let ok: Vec<f64> = l
+        .shots
+        .iter()
+        .filter(|f| f.group != 1)
+        .map(|f| f.error_deg)
+        .collect();
+    let mean = ok.iter().sum::<f64>() / ok.len() as f64;
+    assert!(
+        (l.accuracy_deg - mean).abs() < 1e-12,
+        "{} vs {mean}",
+        l.accuracy_deg
+    );
+}

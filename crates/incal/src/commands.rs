@@ -49,6 +49,22 @@ pub fn report_error(e: &anyhow::Error) -> i32 {
     1
 }
 
+/// Write `text` to standard output and flush it, so that a closed pipe or a full device is
+/// an error returned here (a closed pipe then ends the program quietly, see
+/// [`report_error`]), never a panic of `println!` nor a write lost at exit.
+pub fn print(text: &str) -> Result<()> {
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())?;
+    out.flush()?;
+    Ok(())
+}
+
+/// A note on standard error (a line). A standard error that cannot be written is no reason
+/// to fail or to panic, as `eprintln!` would.
+pub fn note(text: &str) {
+    let _ = writeln!(std::io::stderr().lock(), "{text}");
+}
+
 /// Arguments of `incal simulate`.
 #[derive(Args, Debug)]
 pub struct SimulateArgs {
@@ -405,17 +421,17 @@ pub fn run_sweep(
         },
     )?;
     for p in run.damaged() {
-        eprintln!(
+        note(&format!(
             "note: {} did not match this plan or its checksum: recomputed",
             p.display()
-        );
+        ));
     }
     if run.resumed() > 0 {
-        eprintln!(
+        note(&format!(
             "resumed: {} of {} cells already done",
             run.resumed(),
             plan.cells.len()
-        );
+        ));
     }
     let exported = harness::export_any(plan, out, &run)?;
     Ok((run, exported))
@@ -423,6 +439,9 @@ pub fn run_sweep(
 
 /// `incal simulate`.
 pub fn simulate(a: &SimulateArgs) -> Result<()> {
+    if let Some(out) = &a.out {
+        formats::atomic::check_distinct(out, &[&a.experiment])?;
+    }
     let exp = Plan::load(&a.experiment)?;
     let sim = Simulator::new(&exp.scenario)
         .with_context(|| format!("{}: [scenario]", a.experiment.display()))?;
@@ -455,7 +474,7 @@ pub fn simulate(a: &SimulateArgs) -> Result<()> {
     match &a.out {
         Some(path) => {
             stand::write(path, &rows).with_context(|| format!("writing {}", path.display()))?;
-            eprintln!(
+            note(&format!(
                 "wrote {} {} {} positions (seed {}{}) to {}",
                 rows.len(),
                 set,
@@ -463,7 +482,7 @@ pub fn simulate(a: &SimulateArgs) -> Result<()> {
                 a.seed,
                 if a.noiseless { ", noiseless" } else { "" },
                 path.display()
-            );
+            ));
         }
         None => {
             let mut out = std::io::stdout().lock();
@@ -670,6 +689,7 @@ fn calibrate_shots(a: &CalibrateArgs) -> Result<()> {
             },
         },
         out: a.out.clone(),
+        accept_degenerate: a.accept_degenerate,
     };
     crate::field_cmd::calibrate_field(&args)
 }
@@ -974,10 +994,10 @@ pub fn sweep_sharded(a: &SweepArgs) -> Result<()> {
         },
     )?;
     for p in &rep.damaged {
-        eprintln!(
+        note(&format!(
             "note: {} did not match this shard or its checksum: recomputed",
             p.display()
-        );
+        ));
     }
     let pieces: Vec<String> = rep
         .manifest

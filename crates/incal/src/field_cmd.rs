@@ -13,7 +13,6 @@ use harness::shots as hf;
 use model::{BodyAxis, SensorTemperature, Shot, TemperatureModel, TemperatureOrder};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// The format tag of a field parameter file.
@@ -122,6 +121,10 @@ pub struct CalibrateFieldArgs {
     /// Output parameter file (JSON, `incal-field/1`).
     #[arg(long)]
     pub out: PathBuf,
+    /// Exit 0 even when the joint refinement did not converge (by default such a
+    /// calibration is written and the exit status is 2).
+    #[arg(long)]
+    pub accept_degenerate: bool,
 }
 
 /// Arguments of `incal loo`.
@@ -133,6 +136,10 @@ pub struct LooArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Exit 0 even when the full-data calibration or a fold's refit did not converge (by
+    /// default the figures are printed and the exit status is 2).
+    #[arg(long)]
+    pub accept_degenerate: bool,
 }
 
 /// Arguments of `incal angles-field`.
@@ -171,15 +178,15 @@ fn write_out(out: Option<&Path>, text: &str) -> Result<()> {
     match out {
         Some(p) => formats::atomic::write(p, text.as_bytes())
             .with_context(|| format!("writing {}", p.display())),
-        None => {
-            std::io::stdout().lock().write_all(text.as_bytes())?;
-            Ok(())
-        }
+        None => crate::commands::print(text),
     }
 }
 
 /// `incal simulate-shots`.
 pub fn simulate_shots(a: &SimulateShotsArgs) -> Result<()> {
+    if let Some(out) = &a.out {
+        formats::atomic::check_distinct(out, &[&a.experiment])?;
+    }
     let plan = Plan::load(&a.experiment)?;
     let Some(sp) = plan.shots() else {
         anyhow::bail!(
@@ -202,8 +209,8 @@ pub fn simulate_shots(a: &SimulateShotsArgs) -> Result<()> {
             .pointing
             .angle(&shots.pointing_axis.unit())
             .to_degrees();
-        println!(
-            "{} shots ({} free, {} groups x {}), pointing axis {} (truly {:.3} deg off it), seed {}{}",
+        crate::commands::print(&format!(
+            "{} shots ({} free, {} groups x {}), pointing axis {} (truly {:.3} deg off it), seed {}{}\n",
             shots.len(),
             sp.pattern.free,
             sp.pattern.groups,
@@ -212,7 +219,7 @@ pub fn simulate_shots(a: &SimulateShotsArgs) -> Result<()> {
             mis,
             a.seed,
             if a.noiseless { ", noiseless" } else { "" }
-        );
+        ))?;
     }
     Ok(())
 }
@@ -385,8 +392,10 @@ fn temperature_text(t: &TemperatureModel, t0_given: bool) -> String {
 /// `incal calibrate-field`.
 pub fn calibrate_field(a: &CalibrateFieldArgs) -> Result<()> {
     let f = &a.field;
+    formats::atomic::check_distinct(&a.out, &[&f.shots])?;
     let opts = f.options()?;
     let shots = read_shots(&f.shots)?;
+    warn_duplicates(&f.shots, &field::duplicates(&shots));
     let cal = field::calibrate(&shots, f.axis, &opts)
         .with_context(|| format!("{}: field calibration", f.shots.display()))?;
     let ev = field::evaluate(&cal, &shots)?;
@@ -462,7 +471,18 @@ pub fn calibrate_field(a: &CalibrateFieldArgs) -> Result<()> {
     }
     o += &identifiability_text(&id, cal.temperature.is_some());
     o += &format!("wrote {}\n", a.out.display());
-    std::io::stdout().lock().write_all(o.as_bytes())?;
+    crate::commands::print(&o)?;
+    if let Some(s) = &cal.solve
+        && !s.converged
+        && !a.accept_degenerate
+    {
+        return Err(crate::commands::FitRejected(format!(
+            "the joint refinement did not converge ({}); {} was written: pass --accept-degenerate to accept it with exit status 0",
+            s.status,
+            a.out.display()
+        ))
+        .into());
+    }
     Ok(())
 }
 
@@ -559,8 +579,23 @@ pub fn loo(a: &LooArgs) -> Result<()> {
     let f = &a.field;
     let opts = f.options()?;
     let shots = read_shots(&f.shots)?;
-    let l = field::loo(&shots, f.axis, &opts)
-        .with_context(|| format!("{}: leave-one-out", f.shots.display()))?;
+    let l = match field::loo(&shots, f.axis, &opts) {
+        Ok(l) => l,
+        // every fold failed: a result, like a fit that did not converge, not bad input
+        Err(e @ field::Error::NoScoredFold { .. }) if !a.accept_degenerate => {
+            return Err(crate::commands::FitRejected(format!(
+                "{}: leave-one-out: {e}",
+                f.shots.display()
+            ))
+            .into());
+        }
+        Err(e) => {
+            return Err(
+                anyhow::Error::new(e).context(format!("{}: leave-one-out", f.shots.display()))
+            );
+        }
+    };
+    warn_duplicates(&f.shots, &l.duplicates);
     // The full-data calibration with the same options (with `auto`, its own selection).
     let cal = field::calibrate(&shots, f.axis, &opts)
         .with_context(|| format!("{}: field calibration", f.shots.display()))?;
@@ -581,6 +616,9 @@ pub fn loo(a: &LooArgs) -> Result<()> {
             "loo_rms_deg": l.rms_deg,
             "loo_max_deg": l.max_deg,
             "unconverged_refits": l.unconverged,
+            "failed_folds": l.failed(),
+            "no_reference_folds": l.no_reference,
+            "duplicates": &l.duplicates,
             "group_spread_deg": ev.group_spread_deg,
             "group_spread_max_deg": ev.group_spread_max_deg,
             "magnitude_uniformity": ev.magnitude_uniformity,
@@ -588,8 +626,8 @@ pub fn loo(a: &LooArgs) -> Result<()> {
             "dip_std_deg": ev.dip_std_deg,
             "per_shot": &l.shots,
         });
-        println!("{}", serde_json::to_string_pretty(&v)?);
-        return Ok(());
+        crate::commands::print(&(serde_json::to_string_pretty(&v)? + "\n"))?;
+        return loo_status(a, &cal, &l);
     }
     let mut o = match &l.nested {
         Some(n) => format!(
@@ -623,8 +661,14 @@ pub fn loo(a: &LooArgs) -> Result<()> {
     );
     if l.unconverged > 0 {
         o += &format!(
-            "  warning: {} refit(s) stopped by the evaluation budget\n",
+            "  failed: {} fold(s) whose refit stopped by the evaluation budget, left out of the statistics\n",
             l.unconverged
+        );
+    }
+    if l.no_reference > 0 {
+        o += &format!(
+            "  failed: {} fold(s) whose group holds only copies of the held-out shot, left out of the statistics\n",
+            l.no_reference
         );
     }
     if let Some(n) = &l.nested {
@@ -644,7 +688,57 @@ pub fn loo(a: &LooArgs) -> Result<()> {
         ev.dip_mean_deg,
         ev.dip_std_deg
     );
-    std::io::stdout().lock().write_all(o.as_bytes())?;
+    crate::commands::print(&o)?;
+    loo_status(a, &cal, &l)
+}
+
+/// A warning on stderr for shots with identical readings (a shot written twice, a logger
+/// that repeated a sample): they weigh double in a fit and would vouch for each other in a
+/// leave-one-out (which leaves a held-out shot's duplicates out of its fold).
+fn warn_duplicates(file: &Path, sets: &[Vec<usize>]) {
+    if sets.is_empty() {
+        return;
+    }
+    let lines: Vec<String> = sets
+        .iter()
+        .take(5)
+        .map(|s| {
+            let l: Vec<String> = s.iter().map(|i| (i + 1).to_string()).collect();
+            format!("shots {}", l.join(", "))
+        })
+        .collect();
+    crate::commands::note(&format!(
+        "warning: {}: {} set(s) of shots with identical readings ({}{}; numbered from 1 in file order): each counts as separate evidence in the fit; the leave-one-out leaves a held-out shot's duplicates out of its fold",
+        file.display(),
+        sets.len(),
+        lines.join("; "),
+        if sets.len() > 5 { "; ..." } else { "" }
+    ));
+}
+
+/// Exit status 2 ([`crate::commands::FitRejected`]) for a leave-one-out whose full-data
+/// calibration or any fold's refit did not converge, unless accepted.
+fn loo_status(a: &LooArgs, cal: &FieldCalibration, l: &field::LooReport) -> Result<()> {
+    if a.accept_degenerate {
+        return Ok(());
+    }
+    if let Some(s) = &cal.solve
+        && !s.converged
+    {
+        return Err(crate::commands::FitRejected(format!(
+            "the full-data joint refinement did not converge ({}): the figures above are not those of a calibration; pass --accept-degenerate to accept them with exit status 0",
+            s.status
+        ))
+        .into());
+    }
+    if l.unconverged > 0 {
+        return Err(crate::commands::FitRejected(format!(
+            "{} of {} leave-one-out refits did not converge (failed folds, left out of the statistics); pass --accept-degenerate to accept the figures with exit status 0",
+            l.unconverged,
+            l.shots.len()
+        ))
+        .into());
+    }
     Ok(())
 }
 
@@ -777,7 +871,7 @@ pub fn angles_field(a: &AnglesFieldArgs) -> Result<()> {
             );
         }
     }
-    std::io::stdout().lock().write_all(o.as_bytes())?;
+    crate::commands::print(&o)?;
     Ok(())
 }
 
@@ -813,7 +907,7 @@ pub fn field(a: &FieldArgs) -> Result<()> {
     for f in &head.files {
         o += &format!("wrote {}\n", out.join(f).display());
     }
-    std::io::stdout().lock().write_all(o.as_bytes())?;
+    crate::commands::print(&o)?;
     Ok(())
 }
 

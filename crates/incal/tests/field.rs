@@ -551,3 +551,192 @@ fn field_method_through_calibrate_on_shots_and_on_a_stand() {
     // (about 0.04 deg for every method), far under the raw readings' 0.1 deg
     assert!(inc < 0.06, "{inc}");
 }
+
+/// Shots of the groups only (no free shots): the joint refinement runs out of its budget
+/// (issue 21 item 6). Written to `name` in `dir`.
+fn groups_only(dir: &Path, name: &str) -> String {
+    let all = simulate(dir, "all.csv", 7, false);
+    let text = std::fs::read_to_string(&all).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    let gcol = header.split(',').position(|c| c == "group").unwrap();
+    let mut o = format!("{header}\n");
+    for l in lines.filter(|l| l.split(',').nth(gcol) != Some("-1")) {
+        o += l;
+        o.push('\n');
+    }
+    let f = p(dir, name);
+    std::fs::write(&f, o).unwrap();
+    f
+}
+
+/// A field calibration that did not converge is written, but exits 2 (as the stand
+/// `calibrate` does) unless accepted; `loo` on such shots exits 2 and counts every fold
+/// whose refit did not converge as failed, out of the mean.
+#[test]
+fn an_unconverged_field_calibration_exits_2() {
+    let d = tempfile::tempdir().unwrap();
+    let g = groups_only(d.path(), "g.csv");
+    let out = p(d.path(), "p.json");
+    let run = |args: &[&str]| incal().args(args).output().unwrap();
+    let r = run(&[
+        "calibrate-field",
+        "--shots",
+        &g,
+        "--axis",
+        "z",
+        "--out",
+        &out,
+    ]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(err.contains("did not converge"), "{err}");
+    assert!(Path::new(&out).exists(), "the file is written");
+    let r = run(&[
+        "calibrate-field",
+        "--shots",
+        &g,
+        "--axis",
+        "z",
+        "--out",
+        &out,
+        "--accept-degenerate",
+    ]);
+    assert_eq!(r.status.code(), Some(0));
+    let r = run(&[
+        "calibrate",
+        "--method",
+        "field",
+        "--data",
+        &g,
+        "--axis",
+        "z",
+        "--out",
+        &out,
+    ]);
+    assert_eq!(
+        r.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    // every fold's refit starts at the unconverged solution and fails too: no accuracy
+    let r = run(&["loo", "--shots", &g, "--axis", "z", "--json"]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(err.contains("folds could be scored"), "{err}");
+}
+
+/// No command writes over one of its inputs: the input is untouched and the error names it.
+#[test]
+fn no_command_writes_over_its_input() {
+    let d = tempfile::tempdir().unwrap();
+    let s = simulate(d.path(), "m.csv", 3, false);
+    let exp = p(d.path(), "e.toml");
+    std::fs::copy(root().join("experiments/field.toml"), &exp).unwrap();
+    let stand_exp = p(d.path(), "paper.toml");
+    std::fs::copy(root().join("experiments/paper.toml"), &stand_exp).unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["calibrate-field", "--shots", &s, "--axis", "z", "--out", &s],
+            &s,
+        ),
+        (
+            vec![
+                "calibrate",
+                "--method",
+                "field",
+                "--data",
+                &s,
+                "--axis",
+                "z",
+                "--out",
+                &s,
+            ],
+            &s,
+        ),
+        (
+            vec!["simulate", "--experiment", &stand_exp, "--out", &stand_exp],
+            &stand_exp,
+        ),
+        (
+            vec!["simulate-shots", "--experiment", &exp, "--out", &exp],
+            &exp,
+        ),
+    ];
+    for (args, input) in cases {
+        let before = std::fs::read(input).unwrap();
+        let r = incal().args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(1), "{args:?}: {err}");
+        assert!(
+            err.contains("the output is the input file"),
+            "{args:?}: {err}"
+        );
+        assert_eq!(std::fs::read(input).unwrap(), before, "{args:?}");
+    }
+}
+
+/// The field commands end quietly on a closed output pipe (exit 0, nothing on stderr) and
+/// report a full device as an error (exit 1), never a panic (101).
+#[test]
+fn field_commands_on_closed_pipes_and_full_devices() {
+    use std::process::{Command as Std, Stdio};
+    let d = tempfile::tempdir().unwrap();
+    let s = simulate(d.path(), "s.csv", 3, false);
+    let params = p(d.path(), "p.json");
+    ok(&[
+        "calibrate-field",
+        "--shots",
+        &s,
+        "--axis",
+        "z",
+        "--out",
+        &params,
+    ]);
+    let out = p(d.path(), "o.csv");
+    let pf = p(d.path(), "p2.json");
+    let cases: Vec<Vec<&str>> = vec![
+        vec!["simulate-shots", "--out", &out],
+        vec!["simulate-shots"],
+        vec!["loo", "--shots", &s, "--axis", "z", "--json"],
+        vec!["loo", "--shots", &s, "--axis", "z"],
+        vec![
+            "calibrate-field",
+            "--shots",
+            &s,
+            "--axis",
+            "z",
+            "--out",
+            &pf,
+        ],
+        vec!["angles-field", "--shots", &s, "--params", &params],
+    ];
+    let bin = assert_cmd::cargo::cargo_bin("incal");
+    for args in &cases {
+        let mut child = Std::new(&bin)
+            .current_dir(root())
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let r = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(0), "{args:?} | true: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        if let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") {
+            let r = Std::new(&bin)
+                .current_dir(root())
+                .args(args)
+                .stdout(full)
+                .stderr(Stdio::piped())
+                .output()
+                .unwrap();
+            let err = String::from_utf8_lossy(&r.stderr);
+            assert_eq!(r.status.code(), Some(1), "{args:?} >/dev/full: {err}");
+            assert!(err.contains("No space left"), "{args:?}: {err}");
+        }
+    }
+}
