@@ -164,6 +164,7 @@ pub(crate) fn check_cell(
     shots: &ShotsPattern,
     methods: &[ShotsMethod],
 ) -> std::result::Result<(), String> {
+    check_size(shots).map_err(|e| format!("{describe}: {e}"))?;
     shots.validate().map_err(|e| format!("{describe}: {e}"))?;
     check_layout(shots).map_err(|e| format!("{describe}: {e}"))?;
     if scenario.temperature.is_none()
@@ -205,6 +206,32 @@ impl ShotsPlan {
 
 /// The label of the noise-floor rows.
 pub const FLOOR: &str = "noise floor (true calibration)";
+
+/// The stand experiments' limit on a set's positions ([`crate::plan::MAX_POSITIONS`]),
+/// applied to each count of a shots layout and to their total, before anything is
+/// allocated: a shot takes about as much memory as a position, and a typo must not exhaust
+/// the machine.
+fn check_size(p: &ShotsPattern) -> std::result::Result<(), String> {
+    use crate::plan::MAX_POSITIONS;
+    for (key, n) in [
+        ("free", p.free),
+        ("groups", p.groups),
+        ("per_group", p.per_group),
+    ] {
+        if n > MAX_POSITIONS {
+            return Err(format!(
+                "shots.{key} = {n} is more than the limit of {MAX_POSITIONS} shots (about 200 bytes each in memory)"
+            ));
+        }
+    }
+    if p.len() > MAX_POSITIONS {
+        return Err(format!(
+            "shots.free + shots.groups x shots.per_group = {} + {} x {} is more than the limit of {MAX_POSITIONS} shots (about 200 bytes each in memory)",
+            p.free, p.groups, p.per_group
+        ));
+    }
+    Ok(())
+}
 
 /// A layout a field calibration can work with (the same limits as the field crate's
 /// errors, checked before any trial runs).

@@ -254,3 +254,38 @@ fn plans_whose_results_cannot_be_true_are_refused_naming_the_key() {
     let two = "[scenario.temperature]\nrange_c = [25.0, 150.0]\nreference_c = 25.0\nsteps = 2\n";
     Plan::from_toml(&format!("{base}{two}{temp}"), "t.toml").unwrap();
 }
+
+/// A shots experiment's counts have the stand experiments' size limit, checked before any
+/// allocation (each count, their total, and the stand comparison's positions): an error
+/// naming the key, never an aborted allocation or an overflow.
+#[test]
+fn absurd_shots_layouts_are_refused_naming_the_key() {
+    let source = concat!(env!("CARGO_MANIFEST_DIR"), "/../../experiments/field.toml");
+    let text = std::fs::read_to_string(source).unwrap();
+    for (from, to, key) in [
+        ("per_group = 8", "per_group = 1000000000", "shots.per_group"),
+        ("free = 8", "free = 1000000000", "shots.free"),
+        ("groups = 2", "groups = 100000000", "shots.groups"),
+        (
+            "groups = 2",
+            "groups = 400000",
+            "shots.free + shots.groups x shots.per_group",
+        ),
+        (
+            "per_group = 8",
+            "per_group = 9223372036854775807",
+            "shots.per_group",
+        ),
+        (
+            "train_positions = 100",
+            "train_positions = 1000000000",
+            "scenario.train_positions",
+        ),
+    ] {
+        assert!(text.contains(from), "{from}");
+        let bad = text.replacen(from, to, 1);
+        let e = Plan::from_toml(&bad, source).unwrap_err().to_string();
+        assert!(e.contains(&format!("{key} = ")), "{to}: {e}");
+        assert!(e.contains("limit"), "{to}: {e}");
+    }
+}

@@ -83,9 +83,11 @@ impl ShotsPattern {
         }
     }
 
-    /// Total number of shots, `free + groups * per_group`.
+    /// Total number of shots, `free + groups * per_group` (saturating at `usize::MAX`, so
+    /// that an absurd layout is a size to refuse, never an overflow).
     pub fn len(&self) -> usize {
-        self.free + self.groups * self.per_group
+        self.free
+            .saturating_add(self.groups.saturating_mul(self.per_group))
     }
 
     /// No shots at all.
