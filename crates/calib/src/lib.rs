@@ -4,6 +4,7 @@
 pub mod angles;
 pub mod calibration;
 pub mod error;
+pub mod field_file;
 pub mod field_method;
 pub mod file;
 pub mod identify;

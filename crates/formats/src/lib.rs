@@ -3,6 +3,7 @@
 
 pub mod atomic;
 pub mod error;
+pub mod field_params;
 pub mod params;
 pub mod shots;
 pub mod stand;

@@ -7,16 +7,14 @@ use calib::identify::{
 };
 use clap::Args;
 use field::{FieldCalibration, NonLinear, Options, Stage};
-use formats::params::temperature::{Temperature as FileTemperature, TemperatureV2};
 use harness::Plan;
 use harness::shots as hf;
-use model::{BodyAxis, SensorTemperature, Shot, TemperatureModel, TemperatureOrder};
-use nalgebra::{Matrix3, Vector3};
-use serde::{Deserialize, Serialize};
+use model::{BodyAxis, Shot, TemperatureModel, TemperatureOrder};
+use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
 
 /// The format tag of a field parameter file.
-pub const FORMAT: &str = "incal-field/1";
+pub const FORMAT: &str = formats::field_params::FORMAT;
 
 fn parse_axis(s: &str) -> std::result::Result<BodyAxis, String> {
     s.parse::<BodyAxis>().map_err(|e| e.to_string())
@@ -224,140 +222,6 @@ pub fn simulate_shots(a: &SimulateShotsArgs) -> Result<()> {
     Ok(())
 }
 
-/// One sensor in a parameter file.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct SensorJson {
-    /// `K`, row-major (raw units per unit field).
-    pub k_row_major: [f64; 9],
-    /// `O`, raw units.
-    pub o: [f64; 3],
-    /// Non-linear terms per raw axis, applied to `v - O` before `K^-1` (absent: linear).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub terms: Option<field::SensorTerms>,
-    /// The odd polynomial of files before the per-axis terms (applied after `K^-1`): no
-    /// longer applied; a file that has one is refused (recalibrate).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub nonlinear: Vec<[f64; 3]>,
-}
-
-impl SensorJson {
-    fn of(e: &model::SensorErrors, terms: Option<&field::SensorTerms>) -> Self {
-        let k = e.k;
-        Self {
-            k_row_major: [
-                k[(0, 0)],
-                k[(0, 1)],
-                k[(0, 2)],
-                k[(1, 0)],
-                k[(1, 1)],
-                k[(1, 2)],
-                k[(2, 0)],
-                k[(2, 1)],
-                k[(2, 2)],
-            ],
-            o: [e.o.x, e.o.y, e.o.z],
-            terms: terms.cloned(),
-            nonlinear: Vec::new(),
-        }
-    }
-
-    fn k(&self) -> Matrix3<f64> {
-        Matrix3::from_row_slice(&self.k_row_major)
-    }
-
-    /// `D^-1 K^-1 h(v - O - O1 dT - O2 dT^2)`, `D = I + S1 dT + S2 dT^2` (all zero without
-    /// temperature terms): the field crate's correction.
-    fn correct(
-        &self,
-        ki: &Matrix3<f64>,
-        v: &Vector3<f64>,
-        t: &SensorTemperature,
-        dt: f64,
-    ) -> Vector3<f64> {
-        field::terms::correct_sensor(ki, &Vector3::from(self.o), self.terms.as_ref(), t, v, dt)
-    }
-}
-
-/// A field parameter file (`incal-field/1`).
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct FieldParams {
-    /// Always [`FORMAT`].
-    pub format: String,
-    /// The model fitted (`linear` or the terms and their prior size) and, with
-    /// `--nonlinear auto`, how it was chosen.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub model: Option<serde_json::Value>,
-    /// The named pointing axis.
-    pub axis: String,
-    /// The stage reached.
-    pub stage: String,
-    /// The dip, degrees (known or estimated).
-    pub dip_deg: f64,
-    /// Whether the dip was given.
-    pub dip_known: bool,
-    /// The fitted pointing axis, a unit body-frame vector.
-    pub pointing_axis: [f64; 3],
-    /// Its angle from the named axis, degrees.
-    pub axis_misalignment_deg: f64,
-    /// The rotation between the sensors' own frames, degrees.
-    pub inter_sensor_rotation_deg: f64,
-    /// Accelerometer `Kg`, `Og`.
-    pub acc: SensorJson,
-    /// Magnetometer `Km`, `Om`.
-    pub mag: SensorJson,
-    /// The groups' directions.
-    #[serde(default)]
-    pub groups: Vec<serde_json::Value>,
-    /// The temperature terms (absent without): `t0_c` (degC; `acc` and `mag` hold at it)
-    /// and per sensor `k1_per_c` (relative scale change, 1/degC), `o1_per_c` (raw units
-    /// per degC) and, quadratic, `k2_per_c2`, `o2_per_c2` (per degC^2), with
-    /// `K(T) = K (I + diag(k1 dT + k2 dT^2))`, `O(T) = O + o1 dT + o2 dT^2`, `dT = T - t0_c`:
-    /// the stand parameter files' `calibration.temperature` object.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub temperature: Option<TemperatureV2>,
-    /// The joint refinement's summary (null for the earlier stages).
-    #[serde(default)]
-    pub solve: Option<serde_json::Value>,
-    /// In-sample figures.
-    #[serde(default)]
-    pub evaluation: Option<serde_json::Value>,
-}
-
-fn params_of(cal: &FieldCalibration, dip_known: bool) -> Result<FieldParams> {
-    Ok(FieldParams {
-        format: FORMAT.into(),
-        model: Some(serde_json::json!({
-            "candidate": cal.candidate.to_string(),
-            "loss": cal.loss(),
-            "selection": cal.selection,
-        })),
-        axis: cal.axis.to_string(),
-        stage: hf::stage_name(cal.stage).into(),
-        dip_deg: cal.dip_deg,
-        dip_known,
-        pointing_axis: [
-            cal.pointing_axis.x,
-            cal.pointing_axis.y,
-            cal.pointing_axis.z,
-        ],
-        axis_misalignment_deg: cal.axis_misalignment_deg(),
-        inter_sensor_rotation_deg: cal.inter_sensor_rotation().1,
-        acc: SensorJson::of(&cal.acc, cal.nonlinear_acc.as_ref()),
-        mag: SensorJson::of(&cal.mag, cal.nonlinear_mag.as_ref()),
-        groups: cal
-            .groups
-            .iter()
-            .map(serde_json::to_value)
-            .collect::<std::result::Result<_, _>>()?,
-        temperature: cal
-            .temperature
-            .as_ref()
-            .map(|t| TemperatureV2::from(&FileTemperature::from_model(t, true))),
-        solve: cal.solve.as_ref().map(serde_json::to_value).transpose()?,
-        evaluation: None,
-    })
-}
-
 /// `linear terms, T0 = 84.6 degC (mean of the shots)` and the coefficients, for the text
 /// outputs.
 fn temperature_text(t: &TemperatureModel, t0_given: bool) -> String {
@@ -400,17 +264,7 @@ pub fn calibrate_field(a: &CalibrateFieldArgs) -> Result<()> {
         .with_context(|| format!("{}: field calibration", f.shots.display()))?;
     let ev = field::evaluate(&cal, &shots)?;
     let id = identifiability(&cal.jacobian_physical())?;
-    let mut p = params_of(&cal, f.dip_deg.is_some())?;
-    p.evaluation = Some(serde_json::json!({
-        "magnitude_uniformity": ev.magnitude_uniformity,
-        "dip_mean_deg": ev.dip_mean_deg,
-        "dip_std_deg": ev.dip_std_deg,
-        "group_spread_deg": ev.group_spread_deg,
-        "group_spread_max_deg": ev.group_spread_max_deg,
-        "identifiability": &id,
-    }));
-    let text = serde_json::to_string_pretty(&p)? + "\n";
-    formats::atomic::write(&a.out, text.as_bytes())
+    calib::field_file::save(&cal, &shots, f.dip_deg.is_some(), &a.out)
         .with_context(|| format!("writing {}", a.out.display()))?;
 
     let mut o = String::new();
@@ -742,118 +596,15 @@ fn loo_status(a: &LooArgs, cal: &FieldCalibration, l: &field::LooReport) -> Resu
     Ok(())
 }
 
-/// The pointing angles of a parameter file for raw readings.
-pub struct Pointer {
-    axis: BodyAxis,
-    p: Vector3<f64>,
-    acc: (SensorJson, Matrix3<f64>),
-    mag: (SensorJson, Matrix3<f64>),
-    temperature: Option<TemperatureModel>,
-}
-
-impl Pointer {
-    /// From a parameter file's contents.
-    pub fn new(p: &FieldParams) -> Result<Self> {
-        if p.format != FORMAT {
-            bail!(
-                "format `{}` is not a field parameter file: expected `{FORMAT}` (from incal calibrate-field)",
-                p.format
-            );
-        }
-        let axis = parse_axis(&p.axis).map_err(anyhow::Error::msg)?;
-        let inv = |s: &SensorJson, what: &str| {
-            s.k()
-                .try_inverse()
-                .with_context(|| format!("{what} K is singular"))
-        };
-        if !(p.acc.nonlinear.is_empty() && p.mag.nonlinear.is_empty()) {
-            bail!(
-                "the file's non-linear terms (`nonlinear`) are those of an older incal (an odd polynomial after K^-1), which this version no longer applies: recalibrate with calibrate-field"
-            );
-        }
-        let pv = Vector3::from(p.pointing_axis);
-        if !(pv.norm() > 0.5 && pv.norm() < 2.0) {
-            bail!("pointing_axis {:?} is not a unit vector", p.pointing_axis);
-        }
-        let temperature = p
-            .temperature
-            .as_ref()
-            .map(|t| {
-                FileTemperature::try_from(t)
-                    .map(|t| t.to_model())
-                    .map_err(|e| anyhow::anyhow!("temperature: {e}"))
-            })
-            .transpose()?;
-        Ok(Self {
-            axis,
-            p: pv.normalize(),
-            acc: (p.acc.clone(), inv(&p.acc, "acc")?),
-            mag: (p.mag.clone(), inv(&p.mag, "mag")?),
-            temperature,
-        })
-    }
-
-    /// Inclination, azimuth and toolface of the pointing axis for shot `i` (at its
-    /// `temp_c` when the parameters have temperature terms).
-    pub fn pointing(&self, i: usize, s: &Shot) -> Result<field::Pointing> {
-        let zero = SensorTemperature::default();
-        let (tg, tm, dt) = match &self.temperature {
-            None => (&zero, &zero, 0.0),
-            Some(t) => {
-                let dt = match s.temp_c {
-                    Some(x) if x.is_finite() => x - t.t0_c,
-                    Some(x) => bail!("row {}: temperature {x} degC is not finite", i + 1),
-                    None => bail!(
-                        "row {}: no temperature (temp_c), but the parameters have {} temperature terms (T0 = {} degC): every shot needs its temperature",
-                        i + 1,
-                        t.order,
-                        t.t0_c
-                    ),
-                };
-                (&t.coefficients.acc, &t.coefficients.mag, dt)
-            }
-        };
-        let g = self.acc.0.correct(&self.acc.1, &s.g, tg, dt);
-        let m = self.mag.0.correct(&self.mag.1, &s.m, tm, dt);
-        let w = field::World::new(&g, &m).with_context(|| {
-            format!(
-                "row {}: calibrated gravity and field are parallel (no heading)",
-                i + 1
-            )
-        })?;
-        let (inc, az) = field::frame::inc_az(&w.coords(&self.p));
-        let (xp, yp) = field::frame::pointing_frame(self.axis, &self.p);
-        let tf = g.dot(&yp).atan2(-g.dot(&xp));
-        Ok(field::Pointing {
-            inc_deg: inc.to_degrees(),
-            az_deg: model::wrap_360_deg(az.to_degrees()),
-            tf_deg: tf.to_degrees(),
-        })
-    }
-}
-
-/// Read a field parameter file.
-pub fn read_params(path: &Path) -> Result<FieldParams> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    serde_json::from_str(&text).with_context(|| {
-        format!(
-            "{}: not a field parameter file ({FORMAT}, from incal calibrate-field)",
-            path.display()
-        )
-    })
-}
-
 /// `incal angles-field`.
 pub fn angles_field(a: &AnglesFieldArgs) -> Result<()> {
     let shots = read_shots(&a.shots)?;
-    let params = read_params(&a.params)?;
-    let ptr = Pointer::new(&params).with_context(|| a.params.display().to_string())?;
+    let ptr = calib::field_file::FieldPointer::load(&a.params)?;
     let rows = shots
         .iter()
         .enumerate()
         .map(|(i, s)| ptr.pointing(i, s))
-        .collect::<Result<Vec<_>>>()
+        .collect::<std::result::Result<Vec<_>, _>>()
         .with_context(|| a.shots.display().to_string())?;
     let mut o = String::new();
     if a.json {
@@ -963,7 +714,9 @@ mod tests {
         for order in [TemperatureOrder::Linear, TemperatureOrder::Quadratic] {
             let opts = Options::default().temperature(order);
             let cal = field::calibrate(&shots, BodyAxis::Z, &opts).unwrap();
-            let text = serde_json::to_string_pretty(&params_of(&cal, false).unwrap()).unwrap();
+            let doc = calib::field_file::document(&cal, &shots, false).unwrap();
+            let path = Path::new("p.json");
+            let text = formats::field_params::to_json(&doc, path).unwrap();
             // T0 and the coefficients with their units in the keys.
             let v: serde_json::Value = serde_json::from_str(&text).unwrap();
             let t = &v["temperature"];
@@ -984,8 +737,9 @@ mod tests {
             }
             // Read back, the angles are the library's at each shot's temperature (1e-9 deg:
             // the same arithmetic in a different order).
-            let back: FieldParams = serde_json::from_str(&text).unwrap();
-            let ptr = Pointer::new(&back).unwrap();
+            let back = formats::field_params::parse(text.as_bytes(), path).unwrap();
+            assert_eq!(back, doc);
+            let ptr = calib::field_file::FieldPointer::new(&back).unwrap();
             for (i, (s, w)) in shots.iter().zip(cal.angles(&shots).unwrap()).enumerate() {
                 let p = ptr.pointing(i, s).unwrap();
                 assert!((p.inc_deg - w.inc_deg).abs() < 1e-9, "{p:?} vs {w:?}");
@@ -1000,12 +754,18 @@ mod tests {
         }
         // Without temperature terms the file has no temperature object and needs none.
         let cal = field::calibrate(&shots, BodyAxis::Z, &Options::default()).unwrap();
-        let text = serde_json::to_string(&params_of(&cal, false).unwrap()).unwrap();
+        let doc = calib::field_file::document(&cal, &shots, false).unwrap();
+        let text = formats::field_params::to_json(&doc, Path::new("p.json")).unwrap();
         assert!(!text.contains("temperature"));
-        let back: FieldParams = serde_json::from_str(&text).unwrap();
+        let back = formats::field_params::parse(text.as_bytes(), Path::new("p.json")).unwrap();
         let mut s = shots[0];
         s.temp_c = None;
-        assert!(Pointer::new(&back).unwrap().pointing(0, &s).is_ok());
+        assert!(
+            calib::field_file::FieldPointer::new(&back)
+                .unwrap()
+                .pointing(0, &s)
+                .is_ok()
+        );
     }
 
     #[test]

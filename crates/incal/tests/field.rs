@@ -740,3 +740,60 @@ fn field_commands_on_closed_pipes_and_full_devices() {
         }
     }
 }
+
+/// A field parameter file is validated as a stand one is: a near-singular K, an absurd
+/// entry, an unknown key, an unknown stage, a dip outside [-90, 90] are each an error naming
+/// the file and the key (issue 21 item 7), never angles computed from them.
+#[test]
+fn bad_field_parameter_files_are_errors_naming_the_key() {
+    let d = tempfile::tempdir().unwrap();
+    let fixtures = root().join("crates/formats/tests/fixtures");
+    let good = std::fs::read_to_string(fixtures.join("field.json")).unwrap();
+    let shots = fixtures.join("field_shots.csv").display().to_string();
+    let k33 = "0.037782196603881095, 1.0275917504809844]";
+    let cases = [
+        (k33, "0.037782196603881095, 1e-17]", "mag.k_row_major"),
+        (
+            "\"o\": [-0.15868016519491326,",
+            "\"o\": [1e308,",
+            "mag.o[0]",
+        ),
+        (
+            "\"dip_known\": false,",
+            "\"dip_known\": false, \"bogus\": 1,",
+            "bogus",
+        ),
+        ("\"stage\": \"joint\"", "\"stage\": \"bogus\"", "stage"),
+        (
+            "\"dip_deg\": 59.95092395917706",
+            "\"dip_deg\": 500",
+            "dip_deg",
+        ),
+        ("\"axis\": \"z\"", "\"axis\": \"w\"", "axis"),
+        (
+            "\"format\": \"incal-field/1\"",
+            "\"format\": \"incal-field/9\"",
+            "format",
+        ),
+    ];
+    for (from, to, key) in cases {
+        assert!(good.contains(from), "{from}");
+        let f = d.path().join("p.json");
+        std::fs::write(&f, good.replacen(from, to, 1)).unwrap();
+        let f = f.display().to_string();
+        let err = fails(&["angles-field", "--shots", &shots, "--params", &f]);
+        assert!(err.contains(&f), "{to}: {err}");
+        assert!(err.contains(&format!("`{key}")), "{to}: {err}");
+        assert!(!err.contains("panicked"), "{to}: {err}");
+    }
+    // the file itself reads
+    let f = d.path().join("good.json");
+    std::fs::write(&f, &good).unwrap();
+    ok(&[
+        "angles-field",
+        "--shots",
+        &shots,
+        "--params",
+        f.to_str().unwrap(),
+    ]);
+}

@@ -136,7 +136,7 @@ pub fn to_json(doc: &DocumentV2, path: &Path) -> Result<String, ParamsError> {
 
 /// Pretty-printed JSON with every array of plain numbers on one line (`[1.0, 2.0, 3.0]`),
 /// so a matrix reads as its rows. Text inside strings is never touched.
-fn compact_number_arrays(s: &str) -> String {
+pub(crate) fn compact_number_arrays(s: &str) -> String {
     let b = s.as_bytes();
     let mut out = String::with_capacity(s.len());
     let (mut i, mut copied) = (0, 0);
@@ -183,7 +183,7 @@ fn compact_number_arrays(s: &str) -> String {
 }
 
 /// serde_json's message without its ` at line L column C` (the error says where).
-fn message(e: &serde_json::Error) -> String {
+pub(crate) fn message(e: &serde_json::Error) -> String {
     let s = e.to_string();
     let s = match s.rfind(" at line ") {
         Some(i) => &s[..i],
@@ -193,7 +193,7 @@ fn message(e: &serde_json::Error) -> String {
 }
 
 /// Deserialize `text` tracking the path of the key where an error happens.
-fn deserialize_at_path<T: serde::de::DeserializeOwned>(
+pub(crate) fn deserialize_at_path<T: serde::de::DeserializeOwned>(
     text: &str,
     path: &Path,
 ) -> Result<T, ParamsError> {
