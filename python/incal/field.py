@@ -11,6 +11,7 @@ quintic), ``dip_deg`` (known dip; default estimated), ``temperature`` (``"none"`
 """
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from typing import Any, Dict, Optional, Tuple, Union
 
@@ -37,7 +38,11 @@ class LooResult:
     rest, the angle (degrees) between that shot's pointing direction and the mean of the
     rest of its group. ``accuracy_deg`` is the mean over grouped shots (the figure DistoX
     users quote), ``rms_deg``, ``max_deg``; per held-out shot ``index``, ``group``,
-    ``error_deg``; ``unconverged`` refits that stopped on their budget; ``order`` the
+    ``error_deg`` and ``fold`` (``"ok"``, ``"not_converged"``: the refit stopped on its
+    budget, ``"no_reference"``: the rest of its group is copies of it; only ``"ok"`` folds
+    count in the statistics); ``unconverged`` and ``no_reference``, the failed folds of
+    each kind; ``duplicates``, the sets of shots with identical readings (a held-out
+    shot's duplicates leave its fold with it); ``order`` the
     non-linear order used and ``nested`` (``nonlinear="auto"``: the field crate's nested
     leave-one-out, the selection repeated without each held-out shot, as a dict) or None.
     """
@@ -48,7 +53,10 @@ class LooResult:
     index: IntArray
     group: IntArray
     error_deg: FloatArray
+    fold: Tuple[str, ...]
     unconverged: int
+    no_reference: int
+    duplicates: Tuple[Tuple[int, ...], ...]
     iterations: int
     stage: str
     order: int
@@ -63,7 +71,10 @@ def _loo(d: Dict[str, Any]) -> LooResult:
         index=d["index"],
         group=d["group"],
         error_deg=d["error_deg"],
+        fold=tuple(str(f) for f in d["fold"]),
         unconverged=int(d["unconverged"]),
+        no_reference=int(d["no_reference"]),
+        duplicates=tuple(tuple(int(i) for i in s) for s in d["duplicates"]),
         iterations=int(d["iterations"]),
         stage=str(d["stage"]),
         order=int(d["order"]),
@@ -204,11 +215,92 @@ class FieldResult:
         d: Dict[str, Any] = self._fit.to_dict()
         return d
 
+    def save(self, path: Union[str, "os.PathLike[str]"]) -> None:
+        """Write the field parameter file (``incal-field/1``, JSON) that ``incal
+        calibrate-field`` writes for the same shots and settings, atomically; read it back
+        with :func:`load` (or ``incal angles-field --params``)."""
+        self._fit.save(path)
+
     def __repr__(self) -> str:
         return (
             f"FieldResult(axis={self.axis!r}, stage={self.stage!r}, dip_deg={self.dip_deg:.4f}, "
             f"axis_misalignment_deg={self.axis_misalignment_deg:.4f}, groups={len(self.groups)})"
         )
+
+
+class FieldParameters:
+    """A field parameter file as read by :func:`load` (frozen): ``Kg``, ``Og``, ``Km``,
+    ``Om`` (row-major (3, 3) and (3,), raw units), ``pointing_axis``, ``axis``,
+    ``dip_deg``, ``stage``; :meth:`angles` gives the pointing angles of shots by it, as
+    ``incal angles-field`` does."""
+
+    __slots__ = ("_p",)
+
+    def __init__(self, p: _incal.FieldParams) -> None:
+        object.__setattr__(self, "_p", p)
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError(f"FieldParameters is frozen: cannot set {name!r}")
+
+    @property
+    def Kg(self) -> FloatArray:
+        """Accelerometer K, (3, 3) row-major."""
+        return frozen_array(self._p.Kg)
+
+    @property
+    def Og(self) -> FloatArray:
+        """Accelerometer offset, (3,)."""
+        return frozen_array(self._p.Og)
+
+    @property
+    def Km(self) -> FloatArray:
+        """Magnetometer K in the accelerometer's body frame, (3, 3) row-major."""
+        return frozen_array(self._p.Km)
+
+    @property
+    def Om(self) -> FloatArray:
+        """Magnetometer offset, (3,)."""
+        return frozen_array(self._p.Om)
+
+    @property
+    def pointing_axis(self) -> FloatArray:
+        """The fitted pointing axis, a unit body-frame vector."""
+        return frozen_array(self._p.pointing_axis)
+
+    @property
+    def axis(self) -> str:
+        """The named body axis the device points along."""
+        return self._p.axis
+
+    @property
+    def dip_deg(self) -> float:
+        """The dip, degrees."""
+        return self._p.dip_deg
+
+    @property
+    def stage(self) -> str:
+        """The stage the calibration reached."""
+        return self._p.stage
+
+    def angles(self, shots: _incal.Shots) -> Angles:
+        """Pointing angles of shots (inc, az from magnetic north, toolface), degrees."""
+        inc, az, tf = self._p.angles(shots)
+        return Angles(inc, az, tf)
+
+    def to_dict(self) -> Dict[str, Any]:
+        """The file's contents as plain data (its JSON)."""
+        d: Dict[str, Any] = self._p.to_dict()
+        return d
+
+    def __repr__(self) -> str:
+        return f"FieldParameters(axis={self.axis!r}, stage={self.stage!r}, dip_deg={self.dip_deg:.4f})"
+
+
+def load(path: Union[str, "os.PathLike[str]"]) -> FieldParameters:
+    """Read a field parameter file (``incal-field/1``, from ``incal calibrate-field`` or
+    :meth:`FieldResult.save`), every value checked; a bad file raises
+    :class:`incal.InputError` naming the file and the key."""
+    return FieldParameters(_incal.field_load(path))
 
 
 def _settings(
@@ -260,10 +352,12 @@ def loo(
 
 __all__ = [
     "FieldEvaluation",
+    "FieldParameters",
     "FieldResult",
     "GroupDirection",
     "LooResult",
     "calibrate",
+    "load",
     "loo",
 ]
 

@@ -99,6 +99,8 @@ fn field_err(e: field::Error) -> PyErr {
 pub struct FieldFit {
     pub cal: FieldCalibration,
     pub opts: Options,
+    /// The shots it was fitted on (the parameter file's in-sample figures are theirs).
+    pub shots: Vec<model::Shot>,
 }
 
 /// Calibrate shots (the native call behind ``incal.field.calibrate``); the GIL is released.
@@ -124,7 +126,11 @@ pub fn field_calibrate(
     let stop = AtomicBool::new(false);
     // `auto` is chosen inside the calibration (field::select)
     let cal = interruptible(py, &stop, || field::calibrate(s, axis, &opts))?.map_err(field_err)?;
-    Ok(FieldFit { cal, opts })
+    Ok(FieldFit {
+        cal,
+        opts,
+        shots: s.clone(),
+    })
 }
 
 fn loo_dict<'py>(py: Python<'py>, l: &field::LooReport) -> PyResult<Bound<'py, PyDict>> {
@@ -144,7 +150,20 @@ fn loo_dict<'py>(py: Python<'py>, l: &field::LooReport) -> PyResult<Bound<'py, P
         "error_deg",
         PyArray1::from_vec(py, l.shots.iter().map(|s| s.error_deg).collect()),
     )?;
+    d.set_item(
+        "fold",
+        l.shots
+            .iter()
+            .map(|s| match s.fold {
+                field::Fold::Ok => "ok",
+                field::Fold::NotConverged => "not_converged",
+                field::Fold::NoReference => "no_reference",
+            })
+            .collect::<Vec<_>>(),
+    )?;
     d.set_item("unconverged", l.unconverged)?;
+    d.set_item("no_reference", l.no_reference)?;
+    d.set_item("duplicates", l.duplicates.clone())?;
     d.set_item("iterations", l.iterations)?;
     d.set_item("stage", harness::shots_plan::stage_name(l.stage))?;
     d.set_item("order", l.order)?;
@@ -275,6 +294,14 @@ impl FieldFit {
         }
     }
 
+    /// Write the field parameter file (``incal-field/1``) that ``incal calibrate-field``
+    /// writes for the same shots and settings, atomically.
+    fn save(&self, path: &Bound<'_, PyAny>) -> PyResult<()> {
+        let p = convert::path(path, "path")?;
+        calib::field_file::save(&self.cal, &self.shots, self.opts.dip_deg.is_some(), &p)
+            .map_err(|e| errors::input(errors::chain(&e)))
+    }
+
     /// The whole calibration as a dict (serde's view of the field crate's type).
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         convert::serde(py, &self.cal)
@@ -318,5 +345,115 @@ impl FieldFit {
         })?
         .map_err(field_err)?;
         loo_dict(py, &l)
+    }
+}
+
+/// A field parameter file as read (``incal.field.load``): its values, and the pointing
+/// angles of raw shots by it (``incal angles-field``).
+#[pyclass(frozen, module = "incal._incal")]
+pub struct FieldParams {
+    doc: formats::field_params::FieldDocument,
+    pointer: calib::field_file::FieldPointer,
+}
+
+/// Read and check a field parameter file (``incal-field/1``).
+#[pyfunction]
+pub fn field_load(path: &Bound<'_, PyAny>) -> PyResult<FieldParams> {
+    let p = convert::path(path, "path")?;
+    let doc = formats::field_params::load(&p).map_err(|e| errors::input(errors::chain(&e)))?;
+    let pointer = calib::field_file::FieldPointer::new(&doc)
+        .map_err(|e| errors::input(format!("{}: {e}", p.display())))?;
+    Ok(FieldParams { doc, pointer })
+}
+
+#[pymethods]
+impl FieldParams {
+    /// The body axis the device points along.
+    #[getter]
+    fn axis(&self) -> String {
+        self.doc.axis.clone()
+    }
+
+    /// The stage reached.
+    #[getter]
+    fn stage(&self) -> String {
+        serde_json::to_value(self.doc.stage)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default()
+    }
+
+    /// The dip, degrees.
+    #[getter]
+    fn dip_deg(&self) -> f64 {
+        self.doc.dip_deg
+    }
+
+    /// Accelerometer K, (3, 3) row-major.
+    #[getter]
+    #[allow(non_snake_case)]
+    fn Kg<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        convert::mat3_array(
+            py,
+            &nalgebra::Matrix3::from_row_slice(&self.doc.acc.k_row_major),
+        )
+    }
+
+    /// Accelerometer offset, (3,).
+    #[getter]
+    #[allow(non_snake_case)]
+    fn Og<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        convert::vec3(py, &nalgebra::Vector3::from(self.doc.acc.o))
+    }
+
+    /// Magnetometer K, (3, 3) row-major.
+    #[getter]
+    #[allow(non_snake_case)]
+    fn Km<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        convert::mat3_array(
+            py,
+            &nalgebra::Matrix3::from_row_slice(&self.doc.mag.k_row_major),
+        )
+    }
+
+    /// Magnetometer offset, (3,).
+    #[getter]
+    #[allow(non_snake_case)]
+    fn Om<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        convert::vec3(py, &nalgebra::Vector3::from(self.doc.mag.o))
+    }
+
+    /// The fitted pointing axis, a unit body-frame vector (3,).
+    #[getter]
+    fn pointing_axis<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        convert::vec3(py, &nalgebra::Vector3::from(self.doc.pointing_axis))
+    }
+
+    /// Pointing angles of shots: (inc_deg, az_deg, tf_deg) arrays.
+    fn angles<'py>(
+        &self,
+        py: Python<'py>,
+        shots: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let shots = shots_arg(shots)?;
+        let p = shots
+            .get()
+            .shots
+            .iter()
+            .enumerate()
+            .map(|(i, s)| self.pointer.pointing(i, s))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| errors::input(errors::chain(&e)))?;
+        let col =
+            |f: fn(&field::Pointing) -> f64| PyArray1::from_vec(py, p.iter().map(f).collect());
+        PyTuple::new(
+            py,
+            [col(|x| x.inc_deg), col(|x| x.az_deg), col(|x| x.tf_deg)],
+        )
+    }
+
+    /// The whole file as a dict (its JSON).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        convert::serde(py, &self.doc)
     }
 }

@@ -16,6 +16,7 @@ fn _incal(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<data::Shots>()?;
     m.add_class::<fit::Fit>()?;
     m.add_class::<field_py::FieldFit>()?;
+    m.add_class::<field_py::FieldParams>()?;
     m.add_function(wrap_pyfunction!(data::read_stand, m)?)?;
     m.add_function(wrap_pyfunction!(data::read_shots, m)?)?;
     m.add_function(wrap_pyfunction!(fit::calibrate, m)?)?;
@@ -28,6 +29,7 @@ fn _incal(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(engine::survey, m)?)?;
     m.add_function(wrap_pyfunction!(field_py::field_calibrate, m)?)?;
     m.add_function(wrap_pyfunction!(field_py::field_loo, m)?)?;
+    m.add_function(wrap_pyfunction!(field_py::field_load, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
