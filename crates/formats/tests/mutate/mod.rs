@@ -2,7 +2,7 @@
 //! parameter-file reader): real files mutated by byte flips, truncations, duplicated or
 //! deleted lines, inserted bytes and numbers replaced by extreme ones, on a fixed ChaCha
 //! seed per target. Included by `formats/tests/fuzz.rs` and, by path,
-//! `calib/tests/params_fuzz.rs`.
+//! `calib/tests/params_fuzz.rs` and `harness/tests/field_fuzz.rs`.
 #![allow(dead_code)]
 
 use proptest::prelude::*;
@@ -154,8 +154,13 @@ pub fn fixture(name: &str) -> Vec<u8> {
 }
 
 pub fn runner(seed: u8) -> TestRunner {
+    runner_of(seed, CASES)
+}
+
+/// [`runner`] with `cases` cases (for targets whose every case runs a calibration).
+pub fn runner_of(seed: u8, cases: u32) -> TestRunner {
     let config = Config {
-        cases: CASES,
+        cases,
         failure_persistence: None,
         ..Config::default()
     };
@@ -171,11 +176,16 @@ pub fn runner(seed: u8) -> TestRunner {
 pub const MIN_OK_SHARE: f64 = 0.03;
 
 pub fn assert_reached(ok: &std::cell::Cell<u32>, what: &str) {
-    let share = f64::from(ok.get()) / f64::from(CASES);
-    eprintln!("{what}: {} of {CASES} mutants parsed", ok.get());
+    assert_reached_of(ok, CASES, what);
+}
+
+/// [`assert_reached`] of a target of `cases` cases.
+pub fn assert_reached_of(ok: &std::cell::Cell<u32>, cases: u32, what: &str) {
+    let share = f64::from(ok.get()) / f64::from(cases);
+    eprintln!("{what}: {} of {cases} mutants parsed", ok.get());
     assert!(
         share >= MIN_OK_SHARE,
-        "{what}: only {} of {CASES} mutants parsed",
+        "{what}: only {} of {cases} mutants parsed",
         ok.get()
     );
 }
