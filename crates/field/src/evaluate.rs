@@ -292,9 +292,9 @@ pub fn loo_of(
     let twins = twins(shots);
     let mut out = Vec::new();
     let mut iterations = 0;
-    for i in 0..shots.len() {
+    for (i, dup) in twins.iter().enumerate() {
         let Some(k) = prep.group[i] else { continue };
-        let skip: Vec<usize> = std::iter::once(i).chain(twins[i].iter().copied()).collect();
+        let skip: Vec<usize> = std::iter::once(i).chain(dup.iter().copied()).collect();
         if !(0..shots.len()).any(|j| prep.group[j] == Some(k) && !skip.contains(&j)) {
             // the group is copies of this shot: nothing to refit against or compare with
             out.push(LooShot {
@@ -302,7 +302,7 @@ pub fn loo_of(
                 group: prep.group_ids[k],
                 error_deg: f64::NAN,
                 fold: Fold::NoReference,
-                duplicates: twins[i].clone(),
+                duplicates: dup.clone(),
             });
             continue;
         }
@@ -330,7 +330,7 @@ pub fn loo_of(
             group: prep.group_ids[k],
             error_deg,
             fold,
-            duplicates: twins[i].clone(),
+            duplicates: dup.clone(),
         });
     }
     let folds: Vec<(f64, Fold)> = out.iter().map(|s| (s.error_deg, s.fold)).collect();

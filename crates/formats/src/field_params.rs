@@ -295,7 +295,9 @@ impl FieldDocument {
             }
         }
         let p = nalgebra::Vector3::from(self.pointing_axis);
-        if !((p.norm() - 1.0).abs() <= UNIT_TOL) {
+        // written so that a NaN length is refused too
+        let unit = (p.norm() - 1.0).abs() <= UNIT_TOL;
+        if !unit {
             return Err(DocError::new(
                 "pointing_axis",
                 format!(

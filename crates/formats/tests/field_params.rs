@@ -30,7 +30,8 @@ fn err_of(doc: &FieldDocument) -> String {
 fn the_writer_refuses_values_the_reader_would() {
     let (text, p) = fixture();
     let good = field_params::parse(text.as_bytes(), p).unwrap();
-    let cases: Vec<(Box<dyn Fn(&mut FieldDocument)>, &str)> = vec![
+    type Mutate = Box<dyn Fn(&mut FieldDocument)>;
+    let cases: Vec<(Mutate, &str)> = vec![
         (
             Box::new(|d| d.acc.k_row_major[8] = 1e-17),
             "acc.k_row_major",

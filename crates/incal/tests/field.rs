@@ -797,3 +797,42 @@ fn bad_field_parameter_files_are_errors_naming_the_key() {
         f.to_str().unwrap(),
     ]);
 }
+
+/// Every shot written twice: a warning naming the shots on stderr, the sets as data, and
+/// the leave-one-out of the shots once (the same fit: to 1e-9 deg, far above the solver's
+/// stopping differences, measured 1e-15, and far below the accuracy, about 0.2 deg).
+#[test]
+fn duplicated_shots_are_warned_about_and_leave_their_fold() {
+    let d = tempfile::tempdir().unwrap();
+    let s = simulate(d.path(), "s.csv", 7, false);
+    let text = std::fs::read_to_string(&s).unwrap();
+    let mut lines = text.lines();
+    let mut twice = format!("{}\n", lines.next().unwrap());
+    for l in lines {
+        twice += &format!("{l}\n{l}\n");
+    }
+    let s2 = p(d.path(), "s2.csv");
+    std::fs::write(&s2, twice).unwrap();
+    let loo = |f: &str| {
+        let r = incal()
+            .args(["loo", "--shots", f, "--axis", "z", "--json"])
+            .output()
+            .unwrap();
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+        (v, String::from_utf8(r.stderr).unwrap())
+    };
+    let (once, e1) = loo(&s);
+    let (two, e2) = loo(&s2);
+    assert!(!e1.contains("identical readings"), "{e1}");
+    assert!(
+        e2.contains("24 set(s) of shots with identical readings (shots 1, 2;"),
+        "{e2}"
+    );
+    assert_eq!(two["duplicates"].as_array().unwrap().len(), 24);
+    let (a, b) = (
+        once["loo_mean_deg"].as_f64().unwrap(),
+        two["loo_mean_deg"].as_f64().unwrap(),
+    );
+    assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+}
