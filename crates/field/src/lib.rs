@@ -16,7 +16,9 @@ pub use calibration::{
     SensorNoise, SolveSummary, Stage, Start, refine_from,
 };
 pub use error::{Error, Result};
-pub use evaluate::{Evaluation, GroupSpread, LooReport, LooShot, evaluate, loo, loo_of};
+pub use evaluate::{
+    Evaluation, Fold, GroupSpread, LooReport, LooShot, duplicates, evaluate, loo, loo_of,
+};
 pub use frame::{Pointing, World};
 use model::{BodyAxis, Shot};
 pub use select::{

@@ -11,7 +11,7 @@ use simulator::{Role, Set, Simulator};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-pub use crate::common::{FitRejected, check_output_folder, report_error, run_sweep};
+pub use crate::common::{FitRejected, check_output_folder, note, print, report_error, run_sweep};
 
 /// The most positions `simulate` writes, and an experiment's sets may have: each position
 /// takes about 200 bytes in memory, so a million is 200 MB, far beyond any stand, and a
@@ -352,6 +352,9 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
 
 /// `incal simulate`.
 pub fn simulate(a: &SimulateArgs) -> Result<()> {
+    if let Some(out) = &a.out {
+        formats::atomic::check_distinct(out, &[&a.experiment])?;
+    }
     let exp = Plan::load(&a.experiment)?;
     let sim = Simulator::new(&exp.scenario)
         .with_context(|| format!("{}: [scenario]", a.experiment.display()))?;
@@ -390,7 +393,7 @@ pub fn simulate(a: &SimulateArgs) -> Result<()> {
     match &a.out {
         Some(path) => {
             stand::write(path, &rows).with_context(|| format!("writing {}", path.display()))?;
-            eprintln!(
+            note(&format!(
                 "wrote {} {} {} positions (seed {}{}) to {}",
                 rows.len(),
                 set,
@@ -398,7 +401,7 @@ pub fn simulate(a: &SimulateArgs) -> Result<()> {
                 a.seed,
                 if a.noiseless { ", noiseless" } else { "" },
                 path.display()
-            );
+            ));
         }
         None => {
             let mut out = std::io::stdout().lock();
@@ -605,6 +608,7 @@ fn calibrate_shots(a: &CalibrateArgs) -> Result<()> {
             },
         },
         out: a.out.clone(),
+        accept_degenerate: a.accept_degenerate,
     };
     crate::field_cmd::calibrate_field(&args)
 }
@@ -935,10 +939,10 @@ pub fn sweep_sharded(a: &SweepArgs) -> Result<()> {
         },
     )?;
     for p in &rep.damaged {
-        eprintln!(
+        note(&format!(
             "note: {} did not match this shard or its checksum: recomputed",
             p.display()
-        );
+        ));
     }
     let pieces: Vec<String> = rep
         .manifest

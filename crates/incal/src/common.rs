@@ -39,6 +39,22 @@ pub fn report_error(e: &anyhow::Error) -> i32 {
     1
 }
 
+/// Write `text` to standard output and flush it, so that a closed pipe or a full device is
+/// an error returned here (a closed pipe then ends the program quietly, see
+/// [`report_error`]), never a panic of `println!` nor a write lost at exit.
+pub fn print(text: &str) -> Result<()> {
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())?;
+    out.flush()?;
+    Ok(())
+}
+
+/// A note on standard error (a line). A standard error that cannot be written is no reason
+/// to fail or to panic, as `eprintln!` would.
+pub fn note(text: &str) {
+    let _ = writeln!(std::io::stderr().lock(), "{text}");
+}
+
 /// Commands keep their outputs apart: a folder that holds `incal reproduce`'s output
 /// (`table.md`) or another experiment's run (its `cells/plan.json` names the experiment)
 /// is refused, so a sweep, a merge or a field run never mixes its files with them.
@@ -93,17 +109,17 @@ pub fn run_sweep(
         },
     )?;
     for p in run.damaged() {
-        eprintln!(
+        note(&format!(
             "note: {} did not match this plan or its checksum: recomputed",
             p.display()
-        );
+        ));
     }
     if run.resumed() > 0 {
-        eprintln!(
+        note(&format!(
             "resumed: {} of {} cells already done",
             run.resumed(),
             plan.cells.len()
-        );
+        ));
     }
     let exported = harness::export_any(plan, out, &run)?;
     Ok((run, exported))
