@@ -2,11 +2,11 @@
 //! uniformity.
 
 use crate::calibration::{
-    FieldCalibration, NonLinear, Options, Prepared, Stage, assemble, calibrate_prepared, prepare,
+    FieldCalibration, FitLoss, Options, Prepared, Stage, assemble, calibrate_prepared, prepare,
     refine,
 };
 use crate::error::{Error, Result};
-use crate::select::NestedLoo;
+use crate::terms::Candidate;
 use model::{BodyAxis, Shot};
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -228,47 +228,6 @@ pub fn evaluate(cal: &FieldCalibration, shots: &[Shot]) -> Result<Evaluation> {
     })
 }
 
-/// Leave-one-out accuracy: for each grouped shot, calibrate on all the other shots, and
-/// take the angle between the held-out shot's pointing direction and the mean direction of
-/// the rest of its group (same calibration); the accuracy is the mean over grouped shots.
-///
-/// At the joint stage each refit starts from the full-data solution (the same estimator
-/// on the reduced data, found from a start inside its basin); the earlier stages are
-/// closed-form and are recomputed from scratch. With `NonLinear::Auto` it is the nested
-/// leave-one-out ([`crate::nested_loo`]): each fold calibrates its training shots from
-/// scratch, choosing its terms from them alone.
-pub fn loo(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<LooReport> {
-    if let NonLinear::Auto { .. } = opts.nonlinear {
-        let n = crate::select::nested_loo(shots, axis, opts)?;
-        let count = |f: Fold| n.per_fold.iter().filter(|p| p.fold == f).count();
-        return Ok(LooReport {
-            accuracy_deg: n.mean_deg,
-            rms_deg: n.rms_deg,
-            max_deg: n.max_deg,
-            shots: n
-                .per_fold
-                .iter()
-                .map(|f| LooShot {
-                    index: f.index,
-                    group: f.group,
-                    error_deg: f.error_deg,
-                    fold: f.fold,
-                    duplicates: f.duplicates.clone(),
-                })
-                .collect(),
-            unconverged: count(Fold::NotConverged),
-            no_reference: count(Fold::NoReference),
-            duplicates: duplicates(shots),
-            iterations: 0,
-            stage: Stage::Joint,
-            order: 0,
-            nested: Some(n),
-        });
-    }
-    let cal = crate::calibrate(shots, axis, opts)?;
-    loo_of(shots, &cal, axis, opts)
-}
-
 /// Leave-one-out accuracy of an existing calibration `cal` of `shots` (its stage and
 /// non-linear order are used; joint refits start from it). Each held-out shot's exact
 /// duplicates are left out of its fold with it; a fold whose refit does not converge is
@@ -408,4 +367,39 @@ fn without(p: &Prepared, skip: &[usize]) -> Prepared {
             .map(|(_, t)| *t)
             .collect(),
     }
+}
+
+/// One outer fold of [`crate::nested_loo`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NestedFold {
+    /// The held-out shot's index.
+    pub index: usize,
+    /// Its group id.
+    pub group: u32,
+    /// [`held_out_error`] with the calibration chosen and fitted without it, degrees.
+    pub error_deg: f64,
+    /// What the fold's selection chose.
+    pub chosen: Candidate,
+    /// The loss of the fold's fit.
+    pub loss: FitLoss,
+    /// How the fold ended: only [`Fold::Ok`] folds count in the statistics.
+    pub fold: Fold,
+    /// The held-out shot's exact duplicates, left out of the fold with it.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub duplicates: Vec<usize>,
+}
+
+/// The leave-one-out of a whole calibration procedure, selection included.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NestedLoo {
+    /// One fold per grouped shot, in input order.
+    pub per_fold: Vec<NestedFold>,
+    /// Mean error, degrees: the accuracy.
+    pub mean_deg: f64,
+    /// Root mean square error, degrees.
+    pub rms_deg: f64,
+    /// Largest error, degrees.
+    pub max_deg: f64,
+    /// Folds whose selection chose non-linear terms.
+    pub nonlinear_folds: usize,
 }

@@ -17,7 +17,7 @@ pub use calibration::{
 };
 pub use error::{Error, Result};
 pub use evaluate::{
-    Evaluation, Fold, GroupSpread, LooReport, LooShot, duplicates, evaluate, loo, loo_of,
+    Evaluation, Fold, GroupSpread, LooReport, LooShot, duplicates, evaluate, loo_of,
 };
 pub use frame::{Pointing, World};
 use model::{BodyAxis, Shot};
@@ -90,4 +90,45 @@ pub fn calibrate_ungrouped(
     let prep = calibration::prepare(shots, false)?;
     let order = if opts.stage == Stage::Joint { order } else { 0 };
     calibration::calibrate_prepared(&prep, axis, opts, calibration::odd_spec(order, axis))
+}
+
+/// Leave-one-out accuracy: for each grouped shot, calibrate on all the other shots, and
+/// take the angle between the held-out shot's pointing direction and the mean direction of
+/// the rest of its group (same calibration); the accuracy is the mean over grouped shots.
+///
+/// At the joint stage each refit starts from the full-data solution (the same estimator
+/// on the reduced data, found from a start inside its basin); the earlier stages are
+/// closed-form and are recomputed from scratch. With `NonLinear::Auto` it is the nested
+/// leave-one-out ([`crate::nested_loo`]): each fold calibrates its training shots from
+/// scratch, choosing its terms from them alone.
+pub fn loo(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<LooReport> {
+    if let NonLinear::Auto { .. } = opts.nonlinear {
+        let n = select::nested_loo(shots, axis, opts)?;
+        let count = |f: evaluate::Fold| n.per_fold.iter().filter(|p| p.fold == f).count();
+        return Ok(LooReport {
+            accuracy_deg: n.mean_deg,
+            rms_deg: n.rms_deg,
+            max_deg: n.max_deg,
+            shots: n
+                .per_fold
+                .iter()
+                .map(|f| LooShot {
+                    index: f.index,
+                    group: f.group,
+                    error_deg: f.error_deg,
+                    fold: f.fold,
+                    duplicates: f.duplicates.clone(),
+                })
+                .collect(),
+            unconverged: count(evaluate::Fold::NotConverged),
+            no_reference: count(evaluate::Fold::NoReference),
+            duplicates: evaluate::duplicates(shots),
+            iterations: 0,
+            stage: Stage::Joint,
+            order: 0,
+            nested: Some(n),
+        });
+    }
+    let cal = calibrate(shots, axis, opts)?;
+    loo_of(shots, &cal, axis, opts)
 }

@@ -22,12 +22,11 @@ use crate::calibration::{
     calibrate_prepared, prepare, refine, write_back,
 };
 use crate::error::{Error, Result};
-use crate::evaluate::Fold;
+pub use crate::evaluate::{Fold, NestedFold, NestedLoo};
 use crate::joint::{Joint, Layout};
 use crate::terms::{Candidate, TermsSpec, candidates};
 use model::{BodyAxis, Shot};
 use nalgebra::{DMatrix, DVector, Vector3};
-use serde::Serialize;
 
 /// The per-component noise of a unit field from a joint fit's residuals: `sqrt(2 cost /
 /// dof)` of the least-squares fit, `dof` the rows less every parameter (the eliminated dip
@@ -458,41 +457,6 @@ pub fn select(shots: &[Shot], axis: BodyAxis, opts: &Options) -> Result<FieldCal
         scores,
     });
     Ok(cal)
-}
-
-/// One outer fold of [`nested_loo`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct NestedFold {
-    /// The held-out shot's index.
-    pub index: usize,
-    /// Its group id.
-    pub group: u32,
-    /// [`held_out_error`] with the calibration chosen and fitted without it, degrees.
-    pub error_deg: f64,
-    /// What the fold's selection chose.
-    pub chosen: Candidate,
-    /// The loss of the fold's fit.
-    pub loss: FitLoss,
-    /// How the fold ended: only [`Fold::Ok`] folds count in the statistics.
-    pub fold: Fold,
-    /// The held-out shot's exact duplicates, left out of the fold with it.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub duplicates: Vec<usize>,
-}
-
-/// The leave-one-out of a whole calibration procedure, selection included.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct NestedLoo {
-    /// One fold per grouped shot, in input order.
-    pub per_fold: Vec<NestedFold>,
-    /// Mean error, degrees: the accuracy.
-    pub mean_deg: f64,
-    /// Root mean square error, degrees.
-    pub rms_deg: f64,
-    /// Largest error, degrees.
-    pub max_deg: f64,
-    /// Folds whose selection chose non-linear terms.
-    pub nonlinear_folds: usize,
 }
 
 /// Leave-one-out of [`crate::calibrate`] with `opts` (selection included when

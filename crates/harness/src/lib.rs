@@ -5,6 +5,7 @@ pub mod cost;
 pub mod crlb;
 pub mod error;
 pub mod kinds;
+pub mod limits;
 pub mod paper;
 pub mod plan;
 pub mod plot;

@@ -212,7 +212,7 @@ pub const FLOOR: &str = "noise floor (true calibration)";
 /// allocated: a shot takes about as much memory as a position, and a typo must not exhaust
 /// the machine.
 fn check_size(p: &ShotsPattern) -> std::result::Result<(), String> {
-    use crate::plan::MAX_POSITIONS;
+    use crate::limits::MAX_POSITIONS;
     for (key, n) in [
         ("free", p.free),
         ("groups", p.groups),
