@@ -266,6 +266,7 @@ impl Method for FieldMethod {
                 }
             ));
         }
+        let covariance = None;
         let mut parameters = Vec::with_capacity(2 * full.n_sensor() + 1);
         for (k, o, s) in [("Kg", "Og", &acc), ("Km", "Om", &mag)] {
             let values = full.pack(s)?;
@@ -292,6 +293,7 @@ impl Method for FieldMethod {
                 train_inclination: ev.inclination,
                 train_azimuth: ev.azimuth,
                 equioscillation: None,
+                covariance,
                 warnings,
             },
         })

@@ -758,6 +758,7 @@ impl TryFrom<&ReportV2> for FitReport {
             train_inclination: r.train_inclination_deg.as_ref().map(Into::into),
             train_azimuth: r.train_azimuth_deg.as_ref().map(Into::into),
             equioscillation: r.equioscillation.as_ref().map(Into::into),
+            covariance: None,
             warnings: r.warnings.clone(),
         })
     }
@@ -960,6 +961,7 @@ fn report_v1(r: &ReportV1) -> Result<FitReport, DocError> {
             train_inclination: r.train_inclination.as_ref().map(Into::into),
             train_azimuth: r.train_azimuth.as_ref().map(Into::into),
             equioscillation: r.equioscillation.as_ref().map(Into::into),
+            covariance: None,
             warnings: r.warnings.clone(),
         })
     }

@@ -243,7 +243,7 @@ fn has_mag(r: &AngleResiduals<'_>) -> bool {
 /// `|K| / s`, second-order terms per `1 / s^2` and `|K| / s^2`. Without any spread (all
 /// positions at T0) they keep unit scale: their columns are zero and the singular values
 /// say so.
-fn column_scales(r: &AngleResiduals<'_>, probe: &ProbeErrors) -> Vec<f64> {
+pub(crate) fn column_scales(r: &AngleResiduals<'_>, probe: &ProbeErrors) -> Vec<f64> {
     let ks = |k: &nalgebra::Matrix3<f64>| (0..3).map(|i| k.row(i).norm()).sum::<f64>() / 3.0;
     let order = r.temperature.map(|t| t.order).unwrap_or_default();
     let spread = r.temperature_spread().filter(|s| *s > 0.0).unwrap_or(1.0);

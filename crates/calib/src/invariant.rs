@@ -64,6 +64,7 @@ impl InvariantMethod {
                 initial: self.initial,
                 joint_weights: (1.0, 1.0),
                 identify: self.identify,
+                covariance: self.identify,
                 physics: Some(Physics {
                     b: self.field.b,
                     dip: self.field.dip,

@@ -3,6 +3,7 @@
 
 pub mod angles;
 pub mod calibration;
+pub mod covariance;
 pub mod error;
 pub mod field_method;
 pub mod file;
@@ -21,6 +22,7 @@ pub mod stats;
 pub mod vector;
 
 pub use calibration::{Angles, Calibration, Evaluation, Fit, SensorCalibration};
+pub use covariance::{Estimator, ParameterCovariance};
 pub use error::{Error, Result};
 pub use field_method::FieldMethod;
 pub use file::ParamsFile;

@@ -87,6 +87,7 @@ impl Method for MethodII {
             StartFrom::MethodI => {
                 let mut s = settings;
                 s.identify = false;
+                s.covariance = false;
                 let m1 = MethodI {
                     settings: s,
                     options: self.trr_options.clone(),
@@ -181,6 +182,10 @@ impl Method for MethodII {
 impl StageSolver for MethodII {
     fn solve(&self, stage: &Stage<'_>) -> Result<(Vec<f64>, SolverReport)> {
         solve_minimax(&stage.residuals, &stage.x0, &self.options, stage.name)
+    }
+
+    fn minimax(&self) -> bool {
+        true
     }
 }
 

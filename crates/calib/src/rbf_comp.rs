@@ -242,6 +242,7 @@ impl Method for RbfMethod {
                 train_inclination: ev.inclination,
                 train_azimuth: ev.azimuth,
                 equioscillation: None,
+                covariance: None,
                 warnings,
             },
         })

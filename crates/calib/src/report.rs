@@ -1,5 +1,6 @@
 //! What every fit reports: the solver's account, identifiability, training errors.
 
+use crate::covariance::ParameterCovariance;
 use crate::identify::Identifiability;
 use crate::stats::ErrorStats;
 use serde::{Deserialize, Serialize};
@@ -228,6 +229,11 @@ pub struct FitReport {
     /// For minimax fits: the number of active constraints at the solution, and the number
     /// equioscillation asks for (identifiable parameters + 1).
     pub equioscillation: Option<Equioscillation>,
+    /// The covariance of the fitted parameters at the optimum, in the gauge the parameter
+    /// file fixes (crate::covariance); `None` for RBF compensation (no sensor parameters)
+    /// and when the data do not determine the parameters (the warnings say why).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub covariance: Option<ParameterCovariance>,
     /// Things a user should know (dropped positions, weak directions, solver limits).
     pub warnings: Vec<String>,
 }

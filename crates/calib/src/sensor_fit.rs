@@ -2,6 +2,7 @@
 //! the residual problems, and the report at the end.
 
 use crate::calibration::{Calibration, Fit, SensorCalibration};
+use crate::covariance::{self, Estimator, Linearised, ParameterCovariance};
 use crate::error::Result;
 use crate::identify;
 use crate::method::{FitData, InitialGuess, Objective, check_data};
@@ -26,6 +27,12 @@ pub struct Stage<'a> {
 pub trait StageSolver {
     /// Solve one stage.
     fn solve(&self, stage: &Stage<'_>) -> Result<(Vec<f64>, SolverReport)>;
+
+    /// Whether the stages minimise the largest error (Method II) rather than the sum of
+    /// squares: the covariance is then the least-squares linearisation's sandwich.
+    fn minimax(&self) -> bool {
+        false
+    }
 }
 
 /// Settings shared by the sensor-model methods.
@@ -41,6 +48,9 @@ pub struct SensorFitSettings {
     pub joint_weights: (f64, f64),
     /// Compute the identifiability report (an SVD; off in large sweeps).
     pub identify: bool,
+    /// Compute the parameter covariance at the optimum (crate::covariance; off in large
+    /// sweeps, with the identifiability report).
+    pub covariance: bool,
     /// Physical constraints added as residual rows (magnitude, dip); `None`: angles only.
     pub physics: Option<model::Physics>,
     /// Temperature terms to fit (`none`: the readings' temperatures are ignored). With
@@ -98,6 +108,7 @@ impl SensorFitSettings {
             initial: InitialGuess::default(),
             joint_weights: (1.0, 1.0),
             identify: true,
+            covariance: true,
             physics: None,
             temperature: TemperatureOrder::None,
             physics_on: PhysicsOn::Azimuth,
@@ -157,10 +168,10 @@ pub fn run(
 
 /// [`run`], starting a temperature fit from the coefficients `start_temperature` (an
 /// earlier solution's; `None`: zero). Ignored by fits without temperature terms.
-pub fn run_from(
+pub fn run_from<'a>(
     method: &str,
     settings: &SensorFitSettings,
-    data: &FitData<'_>,
+    data: &FitData<'a>,
     start: ProbeErrors,
     start_temperature: Option<ProbeTemperature>,
     start_label: String,
@@ -188,8 +199,11 @@ pub fn run_from(
     // (Km, Om), which is the layout of the whole fit's parameter vector.
     let mut solution: Vec<f64> = Vec::new();
     let mut noise_notes: Vec<String> = Vec::new();
+    // each stage's residuals (unweighted) and the row weights of its last pass: the
+    // problem whose optimum the covariance is taken at
+    let mut solved: Vec<(AngleResiduals<'a>, Option<Vec<f64>>)> = Vec::new();
     let mut run_stage = |name: &'static str,
-                         mut residuals: AngleResiduals<'_>,
+                         mut residuals: AngleResiduals<'a>,
                          probe: &mut ProbeErrors| {
         residuals.fixed = *probe;
         residuals.physics = physics;
@@ -213,6 +227,7 @@ pub fn run_from(
             Weighting::Unit => None,
         };
         let first_noise = noise;
+        let mut last_weights: Option<Vec<f64>> = None;
         for (pass, suffix) in passes.iter().enumerate() {
             let current = if pass == 0 {
                 *probe
@@ -247,6 +262,7 @@ pub fn run_from(
                 x0: x.clone(),
             };
             let (xs, mut report) = solver.solve(&stage)?;
+            last_weights = weights.clone();
             report.stage = format!("{name}{suffix}");
             stages.push(report);
             x = xs;
@@ -273,6 +289,7 @@ pub fn run_from(
         }
         *probe = residuals.unpack(&x)?;
         temperature = residuals.unpack_temperature(&x)?;
+        solved.push((residuals, last_weights));
         // the solution vector itself: re-packing the probe is not always possible (an
         // `axes` fit may rotate a sensitive axis past 90 degrees along a gauge direction)
         solution.extend_from_slice(&x);
@@ -321,6 +338,7 @@ pub fn run_from(
         ..whole
     };
     let mut scale_note = None;
+    let mut scaled_gauges = (false, false);
     if let Some((sg, sm)) = scale_gauges(settings, data, &probe, temperature)? {
         let mut scaled = probe;
         scaled.acc.k *= sg;
@@ -333,6 +351,7 @@ pub fn run_from(
         if let Ok(p) = whole.pack(&scaled) {
             probe = scaled;
             solution = p;
+            scaled_gauges = (true, sm.is_some());
             scale_note = Some(format!(
                 "the scales the angles do not determine are set by convention: Kg x {sg:.6}{} so that the training readings have mean |G| = 1{} (docs/MODEL.md section 2; the angles do not change)",
                 sm.map_or(String::new(), |s| format!(", Km x {s:.6}")),
@@ -373,6 +392,41 @@ pub fn run_from(
     } else {
         None
     };
+    let estimator = if solver.minimax() {
+        Estimator::Sandwich
+    } else {
+        match settings.weighting {
+            Weighting::Unit => Estimator::Sandwich,
+            Weighting::Noise(_) => Estimator::GaussNewton,
+        }
+    };
+    let covariance = if !settings.covariance {
+        None
+    } else {
+        match parameter_covariance(
+            settings,
+            data,
+            &solved,
+            &whole,
+            &p,
+            scaled_gauges,
+            estimator,
+        ) {
+            Ok((cov, note)) => {
+                warnings.extend(note);
+                Some(cov)
+            }
+            Err(e) => {
+                warnings.push(format!("no parameter covariance: {e}"));
+                None
+            }
+        }
+    };
+    if solver.minimax() && covariance.is_some() {
+        warnings.push(
+            "parameter covariance: the minimax estimate has no likelihood; the covariance is the sandwich of the least-squares linearisation of its residuals at the minimax optimum (a first-order estimate)".into(),
+        );
+    }
     warnings.extend(noise_notes);
     warnings.extend(scale_note);
     for s in &stages {
@@ -398,6 +452,7 @@ pub fn run_from(
                 None
             },
             equioscillation: None,
+            covariance,
             warnings,
         },
     })
@@ -470,4 +525,228 @@ fn scale_gauges(
         None
     };
     Ok(Some((sg, sm)))
+}
+
+/// One stage's rows at the solution: the measurement rows (weighted as fitted), the
+/// temperature gauge rows apart (they are constraints of the convention, not data), the
+/// position of every row and the column scales.
+struct StageRows {
+    jac: Vec<f64>,
+    r: Vec<f64>,
+    n: usize,
+    scales: Vec<f64>,
+    clusters: Vec<usize>,
+    gauge_rows: Vec<Vec<f64>>,
+}
+
+impl StageRows {
+    fn lin(&self) -> Linearised<'_> {
+        Linearised {
+            jac: &self.jac,
+            r: &self.r,
+            n: self.n,
+            scales: &self.scales,
+            clusters: Some(&self.clusters),
+        }
+    }
+}
+
+/// The index of `o` in `seen` (appended when new): positions are told apart by value, so a
+/// position in both training sets is one position.
+fn position_id(seen: &mut Vec<model::Observation>, o: &model::Observation) -> usize {
+    match seen.iter().position(|s| s == o) {
+        Some(i) => i,
+        None => {
+            seen.push(*o);
+            seen.len() - 1
+        }
+    }
+}
+
+/// The rows of `res` at `x` (its `fixed` and `temperature` already the solution's).
+fn stage_rows(
+    res: &AngleResiduals<'_>,
+    x: &[f64],
+    probe: &ProbeErrors,
+    seen: &mut Vec<model::Observation>,
+) -> Result<StageRows> {
+    let (m, n) = (res.n_residuals(), res.n_params());
+    let mut r = vec![0.0; m];
+    let mut j = vec![0.0; m * n];
+    res.residuals_jacobian(x, &mut r, &mut j)?;
+    let mut out = StageRows {
+        jac: Vec::with_capacity(m * n),
+        r: Vec::with_capacity(m),
+        n,
+        scales: identify::column_scales(res, probe),
+        clusters: Vec::with_capacity(m),
+        gauge_rows: Vec::new(),
+    };
+    for (i, row) in res.rows().iter().enumerate() {
+        let jr = &j[i * n..(i + 1) * n];
+        match res.row_position(row) {
+            None => out.gauge_rows.push(jr.to_vec()),
+            Some(o) => {
+                out.jac.extend_from_slice(jr);
+                out.r.push(r[i]);
+                out.clusters.push(position_id(seen, o));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// `def` at the solution: its fixed sensors and temperature model the solution's, its rows
+/// weighted by `w`.
+fn at_solution<'b>(
+    def: &AngleResiduals<'b>,
+    probe: &ProbeErrors,
+    temperature: Option<TemperatureModel>,
+    w: Option<&'b [f64]>,
+) -> AngleResiduals<'b> {
+    let mut r = *def;
+    r.fixed = *probe;
+    r.temperature = temperature;
+    r.row_weights = w;
+    r
+}
+
+/// The measurement residuals of `res` at `x` (gauge rows left out).
+fn measured_residuals(res: &AngleResiduals<'_>, x: &[f64]) -> Result<Vec<f64>> {
+    let mut r = vec![0.0; res.n_residuals()];
+    res.residuals(x, &mut r)?;
+    Ok(res
+        .rows()
+        .iter()
+        .zip(r)
+        .filter(|(row, _)| row.kind != model::RowKind::TemperatureGauge)
+        .map(|(_, v)| v)
+        .collect())
+}
+
+/// The parameter covariance of a sensor-model fit at its solution `p` (the layout of
+/// `whole`), from the stages it solved (crate::covariance): one least-squares problem, or
+/// the two stages of the two-stage objective with stage 1's uncertainty carried into
+/// stage 2. `scaled` says which scale conventions (mean |G| = 1, mean |M| = B) set the
+/// solution's scales: their constraints fix those gauges. Returns the covariance and a
+/// note when a gauge is left at the minimum-norm choice.
+fn parameter_covariance(
+    settings: &SensorFitSettings,
+    data: &FitData<'_>,
+    solved: &[(AngleResiduals<'_>, Option<Vec<f64>>)],
+    whole: &AngleResiduals<'_>,
+    p: &[f64],
+    scaled: (bool, bool),
+    estimator: Estimator,
+) -> Result<(ParameterCovariance, Option<String>)> {
+    let probe = whole.unpack(p)?;
+    let temperature = whole.unpack_temperature(p)?;
+    let n = p.len();
+    let mut seen = Vec::new();
+    let free_scales = !settings.physics.is_some_and(|ph| ph.w_magnitude != 0.0);
+    let rotation = usize::from(settings.param != Parameterisation::Symmetric);
+    let scale = usize::from(free_scales);
+    let (unfixed, mut constraints, known, estimator) = match solved {
+        [(def, w)] => {
+            let res = at_solution(def, &probe, temperature, w.as_deref());
+            let rows = stage_rows(&res, p, &probe, &mut seen)?;
+            let known = match settings.objective {
+                Objective::Tilt => scale + rotation,
+                _ => 2 * scale + rotation,
+            } + rows.gauge_rows.len();
+            (
+                covariance::single(&rows.lin(), estimator)?,
+                rows.gauge_rows.clone(),
+                known,
+                estimator,
+            )
+        }
+        [(d1, w1), (d2, w2)] => {
+            let n1 = d1.n_params();
+            let (p1, p2) = p.split_at(n1);
+            let s1 = at_solution(d1, &probe, temperature, w1.as_deref());
+            let s2 = at_solution(d2, &probe, temperature, w2.as_deref());
+            let r1 = stage_rows(&s1, p1, &probe, &mut seen)?;
+            let r2 = stage_rows(&s2, p2, &probe, &mut seen)?;
+            // stage 2's rows against stage 1's parameters, by central differences (the
+            // accelerometer enters stage 2 as its fixed sensor)
+            let m2 = r2.r.len();
+            let mut cross = vec![0.0; m2 * n1];
+            let mut x = p1.to_vec();
+            for j in 0..n1 {
+                let h = 1e-6 * p1[j].abs().max(r1.scales[j]).max(1e-12);
+                let mut eval = |v: f64| -> Result<Vec<f64>> {
+                    x[j] = v;
+                    let mut s = s2;
+                    s.fixed = s1.unpack(&x)?;
+                    s.temperature = s1.unpack_temperature(&x)?;
+                    measured_residuals(&s, p2)
+                };
+                let up = eval(p1[j] + h)?;
+                let down = eval(p1[j] - h)?;
+                x[j] = p1[j];
+                for i in 0..m2 {
+                    cross[i * n1 + j] = (up[i] - down[i]) / (2.0 * h);
+                }
+            }
+            let pad = |row: &[f64], first: bool| -> Vec<f64> {
+                let mut v = vec![0.0; n];
+                if first {
+                    v[..n1].copy_from_slice(row);
+                } else {
+                    v[n1..].copy_from_slice(row);
+                }
+                v
+            };
+            let mut gauges: Vec<Vec<f64>> = r1.gauge_rows.iter().map(|g| pad(g, true)).collect();
+            gauges.extend(r2.gauge_rows.iter().map(|g| pad(g, false)));
+            let known = scale + rotation + scale + gauges.len();
+            (
+                covariance::two_stage(&r1.lin(), &r2.lin(), &cross)?,
+                gauges,
+                known,
+                Estimator::Sandwich,
+            )
+        }
+        _ => {
+            return Err(crate::Error::Linalg(format!(
+                "covariance: {} stages, expected one or two",
+                solved.len()
+            )));
+        }
+    };
+    // the scale conventions as constraints on the whole parameter vector
+    let scales = identify::column_scales(whole, &probe);
+    for (on, which) in [(scaled.0, 0usize), (scaled.1, 1usize)] {
+        if !on {
+            continue;
+        }
+        let g = covariance::gradient(p, &scales, |x| {
+            let pr = whole.unpack(x)?;
+            let t = whole.unpack_temperature(x)?;
+            let norms = scale_gauges(settings, data, &pr, t)?.ok_or_else(|| {
+                crate::Error::Linalg("covariance: the scale convention has no readings".into())
+            })?;
+            match which {
+                0 => Ok(norms.0),
+                _ => norms.1.ok_or_else(|| {
+                    crate::Error::Linalg(
+                        "covariance: the field scale convention has no readings".into(),
+                    )
+                }),
+            }
+        })?;
+        constraints.push(g);
+    }
+    let (cov, gauge) = covariance::fix_gauge(&unfixed, &constraints, known)?;
+    let note = (gauge.unfixed > 0).then(|| {
+        format!(
+            "parameter covariance: {} undetermined direction(s) that no convention of the file fixes (a rotation about the probe z axis, with the {} parameterisation) are at zero variance (the minimum-norm choice); they change no angle",
+            gauge.unfixed, settings.param
+        )
+    });
+    Ok((
+        ParameterCovariance::new(estimator, whole.names(), &cov, settings.field.b),
+        note,
+    ))
 }

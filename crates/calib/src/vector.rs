@@ -5,6 +5,7 @@
 //! Method I's angle residuals use one of them for the inclination and two for the azimuth.
 
 use crate::calibration::{Calibration, Fit, SensorCalibration};
+use crate::covariance::{self, Estimator, ParameterCovariance};
 use crate::error::{Error, Result};
 use crate::method::{FitData, Method};
 use crate::report::{FitReport, SolverReport};
@@ -65,6 +66,85 @@ impl trr::Problem for ThermalVectorProblem<'_> {
             out[3 * i..3 * i + 3].copy_from_slice(r.as_slice());
         }
     }
+}
+
+/// The Gauss-Newton covariance of one sensor's vector fit (crate::covariance): the rows
+/// are the raw reading components, whose white noise has one variance per sensor, so
+/// `s^2 (J^T J)^+` with `s^2` from the residuals (`3 N - n` degrees of freedom). The
+/// Jacobian is exact without temperature terms (the model `K x + O` is linear in the
+/// `full` coordinates, carried to the parameterisation by `d(K, O)/dp`), by central
+/// differences with them (bilinear in `K0` and the slopes: central differences are exact
+/// up to rounding). The vector fit has no gauge: a null direction is an error.
+fn sensor_covariance(
+    param: Parameterisation,
+    order: TemperatureOrder,
+    base: &SensorErrors,
+    temp: &SensorTemperature,
+    x: &[Vector3<f64>],
+    readings: &[Vector3<f64>],
+    dts: Option<&[f64]>,
+) -> Result<nalgebra::DMatrix<f64>> {
+    let mut p = param.pack(base)?;
+    temp.pack_into(order, &mut p);
+    let n = p.len();
+    let m = 3 * x.len();
+    let zeros = vec![0.0; x.len()];
+    let dts = dts.unwrap_or(&zeros);
+    let mut problem = ThermalVectorProblem {
+        param,
+        order,
+        x,
+        readings,
+        dts,
+    };
+    let mut r = vec![0.0; m];
+    trr::Problem::residuals(&mut problem, &p, &mut r);
+    let mut jac = vec![0.0; m * n];
+    if order.is_some() {
+        let (mut up, mut down) = (vec![0.0; m], vec![0.0; m]);
+        let mut q = p.clone();
+        for j in 0..n {
+            let h = 1e-6 * p[j].abs().max(1.0);
+            q[j] = p[j] + h;
+            trr::Problem::residuals(&mut problem, &q, &mut up);
+            q[j] = p[j] - h;
+            trr::Problem::residuals(&mut problem, &q, &mut down);
+            q[j] = p[j];
+            for i in 0..m {
+                jac[i * n + j] = (up[i] - down[i]) / (2.0 * h);
+            }
+        }
+    } else {
+        let dp = bound::param::full_jacobian(param, &p);
+        for (i, xi) in x.iter().enumerate() {
+            for row in 0..3 {
+                // d(K x + O)_row / d(full coordinates): x along K's row, 1 at O_row
+                let mut full = [0.0; 12];
+                full[3 * row..3 * row + 3].copy_from_slice(xi.as_slice());
+                full[9 + row] = 1.0;
+                for j in 0..n {
+                    jac[(3 * i + row) * n + j] = (0..12).map(|f| full[f] * dp[(f, j)]).sum();
+                }
+            }
+        }
+    }
+    // columns equilibrated for the rank decision: the fit has no gauge to find
+    let scales: Vec<f64> = (0..n)
+        .map(|j| {
+            let c = (0..m).map(|i| jac[i * n + j].powi(2)).sum::<f64>().sqrt();
+            if c > 0.0 { 1.0 / c } else { 1.0 }
+        })
+        .collect();
+    let lin = covariance::Linearised {
+        jac: &jac,
+        r: &r,
+        n,
+        scales: &scales,
+        clusters: None,
+    };
+    let u = covariance::single(&lin, Estimator::GaussNewton)?;
+    let (c, _) = covariance::fix_gauge(&u, &[], 0)?;
+    Ok(c)
 }
 
 /// Fit one sensor with temperature terms from the plain fit `start`.
@@ -209,6 +289,46 @@ impl Method for VectorMethod {
                 "noise estimated from the fit residuals: sigma_g = {sg:.3e}, sigma_m = {sm:.3e} (raw units per component)"
             ));
         }
+        let dts_all = match &temperature {
+            Some(t) => Some(
+                obs.iter()
+                    .enumerate()
+                    .map(|(i, o)| t.dt(o.temp_c, || format!("training position {i}")))
+                    .collect::<std::result::Result<Vec<f64>, _>>()?,
+            ),
+            None => None,
+        };
+        let coefficients = temperature.map(|t| t.coefficients).unwrap_or_default();
+        let order = temperature.map_or(TemperatureOrder::None, |t| t.order);
+        let per_sensor = [
+            (&probe.acc, &coefficients.acc, &u, &g),
+            (&probe.mag, &coefficients.mag, &v, &m),
+        ]
+        .map(|(base, temp, x, y)| {
+            sensor_covariance(self.param, order, base, temp, x, y, dts_all.as_deref())
+        });
+        let covariance = match per_sensor {
+            [Ok(a), Ok(b)] => {
+                let (na, nb) = (a.nrows(), b.nrows());
+                let mut c = nalgebra::DMatrix::zeros(na + nb, na + nb);
+                c.view_mut((0, 0), (na, na)).copy_from(&a);
+                c.view_mut((na, na), (nb, nb)).copy_from(&b);
+                let mut names = self.param.sensor_names("Kg", "Og");
+                names.extend(order.names("Kg", "Og"));
+                names.extend(self.param.sensor_names("Km", "Om"));
+                names.extend(order.names("Km", "Om"));
+                Some(ParameterCovariance::new(
+                    Estimator::GaussNewton,
+                    names,
+                    &c,
+                    self.field.b,
+                ))
+            }
+            [Err(e), _] | [_, Err(e)] => {
+                warnings.push(format!("no parameter covariance: {e}"));
+                None
+            }
+        };
         let stage = SolverReport::closed_form(
             "vector least squares",
             "linear least squares (QR)",
@@ -233,6 +353,7 @@ impl Method for VectorMethod {
                 train_inclination: ev.inclination,
                 train_azimuth: ev.azimuth,
                 equioscillation: None,
+                covariance,
                 warnings,
             },
         })
