@@ -10,12 +10,16 @@
 //! - **Sandwich** (`sandwich`) where the rows are not weighted by their noise (the
 //!   paper's Method I objectives: an inclination row and an azimuth row have different
 //!   variances, and the azimuth row's grows as `1 / sin INC`): `Cov = H^+ (sum_c g_c
-//!   g_c^T) H^+` with `H = J^T J` and `g_c = sum_{i in c} J_i^T r_i` the score of
+//!   g_c^T / (1 - h_c)) H^+` with `H = J^T J`, `g_c = sum_{i in c} J_i^T r_i` the score of
 //!   position `c` (the rows of one position, its inclination and azimuth, are correlated
 //!   through the same readings, so they are summed before the outer product: the
-//!   cluster-robust form), scaled by `G / (G - 1) (m - 1) / (m - rank)` for the degrees
-//!   of freedom (G positions, m rows). Method II (minimax) has no likelihood: it reports
-//!   the sandwich of the least-squares linearisation of its own residuals at its optimum,
+//!   cluster-robust form) and `h_c = sum_{i in c} J_i H^+ J_i^T` its leverage (the HC2
+//!   correction of MacKinnon and White, 1985, which makes the estimate unbiased for
+//!   homoscedastic rows; with the plain `m / (m - rank)` factor instead, the Monte-Carlo
+//!   test of the joint objective found a cross-axis variance 38 % above the reported one,
+//!   from the azimuth rows near INC = 9 deg that carry high leverage). Method II (minimax)
+//!   has no likelihood: it reports the sandwich of the least-squares linearisation of its
+//!   own residuals at its optimum,
 //!   a first-order statement of how the estimate moves with the data, not the minimax
 //!   estimator's own sampling distribution (which has no closed form).
 //!
@@ -233,11 +237,14 @@ fn scaled(lin: &Linearised<'_>) -> Vec<f64> {
 }
 
 /// The scores `g_c = sum_{i in c} (J D)_i^T r_i` per cluster (scaled coordinates), in
-/// cluster order of first appearance.
-fn scores(lin: &Linearised<'_>, js: &[f64]) -> Vec<DVector<f64>> {
+/// cluster order of first appearance, with each cluster's leverage
+/// `h_c = sum_{i in c} (J D)_i H^+ (J D)_i^T` (the trace of its block of the hat matrix:
+/// for clusters of several rows a scalar stand-in for CR2's matrix correction).
+fn scores(lin: &Linearised<'_>, js: &[f64], p: &Pinv) -> (Vec<DVector<f64>>, Vec<f64>) {
     let n = lin.n;
     let mut ids: Vec<usize> = Vec::new();
     let mut out: Vec<DVector<f64>> = Vec::new();
+    let mut lev: Vec<f64> = Vec::new();
     for (i, r) in lin.r.iter().enumerate() {
         let c = lin.clusters.map_or(i, |c| c[i]);
         let at = match ids.iter().position(|&x| x == c) {
@@ -245,6 +252,7 @@ fn scores(lin: &Linearised<'_>, js: &[f64]) -> Vec<DVector<f64>> {
             None => {
                 ids.push(c);
                 out.push(DVector::zeros(n));
+                lev.push(0.0);
                 out.len() - 1
             }
         };
@@ -252,13 +260,16 @@ fn scores(lin: &Linearised<'_>, js: &[f64]) -> Vec<DVector<f64>> {
         for (o, j) in out[at].iter_mut().zip(row) {
             *o += j * r;
         }
+        let jr = DVector::from_column_slice(row);
+        lev[at] += jr.dot(&p.apply(&jr));
     }
-    out
+    (out, lev)
 }
 
 /// The degrees-of-freedom factor of the cluster-robust sandwich (CR1):
-/// `G / (G - 1) (m - 1) / (m - k)` for G clusters, m rows, rank k; with one row per cluster
-/// it is `m / (m - k)` (HC1).
+/// `G / (G - 1) (m - 1) / (m - k)` for G clusters, m rows, rank k (one row per cluster:
+/// `m / (m - k)`, HC1). The single-stage sandwich uses the leverage correction instead and
+/// calls this for its check that degrees of freedom remain; the two-stage one uses it.
 fn cr1(g: usize, m: usize, k: usize) -> Result<f64> {
     if g < 2 || m <= k {
         return Err(Error::Linalg(format!(
@@ -304,14 +315,16 @@ pub fn single(lin: &Linearised<'_>, estimator: Estimator) -> Result<Unfixed> {
             p.matrix() * s2
         }
         Estimator::Sandwich => {
-            let g = scores(lin, &js);
-            let f = cr1(g.len(), m, k)?;
+            let (g, lev) = scores(lin, &js, &p);
+            cr1(g.len(), m, k)?;
             let mut acc = DMatrix::zeros(n, n);
-            for gc in &g {
+            for (gc, h) in g.iter().zip(&lev) {
                 let w = p.apply(gc);
-                acc.ger(1.0, &w, &w, 1.0);
+                // a leverage of 1 (a position that alone determines a direction) would
+                // divide by zero: capped at 0.99
+                acc.ger(1.0 / (1.0 - h.min(0.99)), &w, &w, 1.0);
             }
-            acc * f
+            acc
         }
     };
     Ok(unscale(&cov_z, &p.null, lin.scales))
