@@ -3,15 +3,16 @@
 //! is plain data and needs no solver. [`ParamsFile`] is what `calibrate` writes and
 //! `angles` / `evaluate` read.
 
+use crate::covariance::{Estimator, ParameterCovariance};
 use crate::report::{Equioscillation, Termination};
 use crate::{Calibration, ErrorStats, FitReport, RbfCalibration, SensorCalibration, SolverReport};
 use formats::error::{DocError, ParamsError, excerpt};
 use formats::params::units::{CostUnit, DEG, is_axes_angle};
 use formats::params::v1::{CalibrationV1, KindV1, ReportV1, termination_from_status};
 use formats::params::v2::{
-    AccV2, CalibrationV2, DirectionV2, DocumentV2, EquioscillationV2, IdentifiabilityV2, KindV2,
-    MagV2, NamedValues, NetworkV2, RbfInputV2, ReportV2, StageV2, StandardisationV2, StatsV2,
-    TerminationV2,
+    AccV2, CalibrationV2, CovarianceV2, DirectionV2, DocumentV2, EquioscillationV2, EstimatorV2,
+    IdentifiabilityV2, KindV2, MagV2, NamedValues, NetworkV2, RbfInputV2, ReportV2, StageV2,
+    StandardisationV2, StatsV2, TerminationV2,
 };
 use formats::params::{Document, FORMAT, FORMAT_V1, Temperature};
 use model::{Parameterisation, SensorErrors};
@@ -169,6 +170,9 @@ impl TryFrom<&DocumentV2> for ParamsFile {
             ));
         }
         let mut calibration = Calibration::try_from(&d.calibration)?;
+        if let Some(c) = &d.report.covariance {
+            c.validate(&d.calibration)?;
+        }
         let temperature = match &d.calibration.temperature {
             Some(t) => Some(Temperature::try_from(t)?),
             None => None,
@@ -682,8 +686,70 @@ impl From<&FitReport> for ReportV2 {
             train_inclination_deg: r.train_inclination.as_ref().map(Into::into),
             train_azimuth_deg: r.train_azimuth.as_ref().map(Into::into),
             equioscillation: r.equioscillation.as_ref().map(Into::into),
+            covariance: r.covariance.as_ref().map(covariance_v2),
             warnings: r.warnings.clone(),
         }
+    }
+}
+
+/// The file's covariance: the `axes` angles' rows and columns from radians to degrees,
+/// their names with `_deg`.
+fn covariance_v2(c: &ParameterCovariance) -> CovarianceV2 {
+    let unit: Vec<f64> = c
+        .names
+        .iter()
+        .map(|n| if is_axes_angle(n) { DEG } else { 1.0 })
+        .collect();
+    CovarianceV2 {
+        estimator: match c.estimator {
+            Estimator::GaussNewton => EstimatorV2::GaussNewton,
+            Estimator::Sandwich => EstimatorV2::Sandwich,
+        },
+        names: c
+            .names
+            .iter()
+            .map(|n| {
+                if is_axes_angle(n) {
+                    format!("{n}_deg")
+                } else {
+                    n.clone()
+                }
+            })
+            .collect(),
+        matrix_row_major: c
+            .matrix
+            .iter()
+            .zip(&unit)
+            .map(|(row, ui)| row.iter().zip(&unit).map(|(v, uj)| v * ui * uj).collect())
+            .collect(),
+        field_norm: c.field_norm,
+    }
+}
+
+/// The covariance in memory from the file's (already validated against its calibration):
+/// the `axes` angles back to radians.
+fn covariance_from_v2(c: &CovarianceV2) -> ParameterCovariance {
+    let (names, unit): (Vec<String>, Vec<f64>) = c
+        .names
+        .iter()
+        .map(|n| match strip_angle(n, "_deg") {
+            Some(stem) => (stem.to_string(), DEG),
+            None => (n.clone(), 1.0),
+        })
+        .unzip();
+    ParameterCovariance {
+        estimator: match c.estimator {
+            EstimatorV2::GaussNewton => Estimator::GaussNewton,
+            EstimatorV2::Sandwich => Estimator::Sandwich,
+        },
+        names,
+        matrix: c
+            .matrix_row_major
+            .iter()
+            .zip(&unit)
+            .map(|(row, ui)| row.iter().zip(&unit).map(|(v, uj)| v / ui / uj).collect())
+            .collect(),
+        field_norm: c.field_norm,
     }
 }
 
@@ -758,7 +824,7 @@ impl TryFrom<&ReportV2> for FitReport {
             train_inclination: r.train_inclination_deg.as_ref().map(Into::into),
             train_azimuth: r.train_azimuth_deg.as_ref().map(Into::into),
             equioscillation: r.equioscillation.as_ref().map(Into::into),
-            covariance: None,
+            covariance: r.covariance.as_ref().map(covariance_from_v2),
             warnings: r.warnings.clone(),
         })
     }

@@ -9,7 +9,7 @@ use std::collections::HashSet;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use survey::run::is_sensor_weighting;
-use survey::{CalibrationFile, Site, SurveyOptions, ToolModel, Toolface, Trajectory};
+use survey::{Site, SurveyOptions, ToolModel, Toolface, Trajectory};
 
 /// The confidence of the ellipses of the plan and section views.
 pub const CONFIDENCE: f64 = 0.95;
@@ -52,8 +52,9 @@ pub struct SurveyArgs {
     /// ISCWSA MWD Rev5 (35 sources).
     #[arg(long, value_name = "FILE")]
     pub tool_model: Option<PathBuf>,
-    /// Calibration covariance (`incal-calibration-covariance/1` JSON): its terms replace the
-    /// tool model's sensor terms (ABXY ... MSZ); the figures show both.
+    /// A calibration's parameter file (`incal-params/2`, as `incal calibrate --out` writes
+    /// it, with its parameter covariance): the covariance's terms replace the tool model's
+    /// sensor terms (ABXY ... MSZ); the figures show both.
     #[arg(long, value_name = "P.json")]
     pub params: Option<PathBuf>,
     /// Standard deviations of the printed semi-axes and horizontal ellipse, of
@@ -122,7 +123,10 @@ pub fn survey(a: &SurveyArgs) -> Result<()> {
     };
     // a singular covariance names its parameter, not its file
     let name_params = |e: survey::Error| match (&e, &a.params) {
-        (survey::Error::SingularCovariance { .. }, Some(p)) => anyhow!("{}: {e}", p.display()),
+        (
+            survey::Error::SingularCovariance { .. } | survey::Error::NotSemiDefinite { .. },
+            Some(p),
+        ) => anyhow!("{}: {e}", p.display()),
         _ => anyhow::Error::new(e),
     };
     let summary = survey::run(&opts).map_err(name_params)?;
@@ -143,7 +147,7 @@ pub fn survey(a: &SurveyArgs) -> Result<()> {
     let base = survey::propagate(&survey::Geometry::new(&traj, &site), &model);
     let cal = match &a.params {
         Some(p) => {
-            let cal = CalibrationFile::from_path(p)?;
+            let cal = survey::calibration_file::from_path(p)?;
             let all_tf = traj.stations().iter().skip(1).all(|s| s.toolface.is_some());
             let tf = if all_tf {
                 Toolface::FromTrajectory

@@ -208,12 +208,13 @@ fn bad_input_exits_1_naming_the_file_line_or_key() {
         "{err}"
     );
 
-    // a singular calibration covariance: the file and the parameter
+    // a calibration covariance that is not one (a correlation of Og_z and Om_z above 1):
+    // the file and the parameters
     let bad = edited(dir.path(), "well1_calibration.json", |s| {
         let mut v: serde_json::Value = serde_json::from_str(s).unwrap();
-        v["covariance"][17][17] = 0.0.into();
-        v["covariance"][8][17] = 0.0.into();
-        v["covariance"][17][8] = 0.0.into();
+        let m = &mut v["report"]["covariance"]["matrix_row_major"];
+        m[8][17] = 1.0.into();
+        m[17][8] = 1.0.into();
         v.to_string()
     });
     let mut args = well1_args(&traj, &site, &out);
@@ -221,7 +222,25 @@ fn bad_input_exits_1_naming_the_file_line_or_key() {
     let (code, _, err) = survey(&args);
     assert_eq!(code, 1, "{err}");
     assert!(
-        err.contains("well1_calibration.json") && err.contains("Om_z") && err.contains("singular"),
+        err.contains("well1_calibration.json")
+            && err.contains("Om_z")
+            && err.contains("not positive semi-definite"),
+        "{err}"
+    );
+    // a parameter file without a covariance: the file, and how to get one
+    let bad = edited(dir.path(), "well1_calibration.json", |s| {
+        let mut v: serde_json::Value = serde_json::from_str(s).unwrap();
+        v["report"].as_object_mut().unwrap().remove("covariance");
+        v.to_string()
+    });
+    let mut args = well1_args(&traj, &site, &out);
+    args.extend(["--params".as_ref(), os(&bad)]);
+    let (code, _, err) = survey(&args);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("well1_calibration.json")
+            && err.contains("no parameter covariance")
+            && err.contains("incal calibrate"),
         "{err}"
     );
     assert!(!out.exists(), "nothing written on bad input");

@@ -194,6 +194,47 @@ impl Calibration {
         Ok(l)
     }
 
+    /// A factor `F` (p x r) with `F F^T` the covariance: the Cholesky factor when the
+    /// covariance is positive definite, else, for a positive semi-definite one (a
+    /// calibration whose gauges its file's convention fixes has zero variance along the
+    /// constraints), the eigenvectors of its positive eigenvalues times their square roots.
+    /// An eigenvalue below `-1e-9` of the largest (a symmetric eigensolver's rounding is
+    /// about `p eps` of it) is an error naming the parameters that lead its direction.
+    pub fn factor(&self) -> Result<DMatrix<f64>> {
+        match self.cholesky() {
+            Ok(l) => Ok(l),
+            Err(Error::SingularCovariance { .. }) => self.semidefinite_factor(),
+            Err(e) => Err(e),
+        }
+    }
+
+    fn semidefinite_factor(&self) -> Result<DMatrix<f64>> {
+        let eig = SymmetricEigen::new(self.covariance.clone());
+        let top = eig.eigenvalues.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+        let names = self.names();
+        let mut cols = Vec::new();
+        for (i, &l) in eig.eigenvalues.iter().enumerate() {
+            let v = eig.eigenvectors.column(i);
+            if l < -1e-9 * top || !(top > 0.0) {
+                let mut lead: Vec<(usize, f64)> = v.iter().copied().enumerate().collect();
+                lead.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
+                return Err(Error::NotSemiDefinite {
+                    value: l,
+                    direction: lead
+                        .iter()
+                        .take(2)
+                        .map(|(j, c)| format!("{c:+.3} {}", names[*j]))
+                        .collect::<Vec<_>>()
+                        .join(" "),
+                });
+            }
+            if l > 1e-12 * top {
+                cols.push(v * l.sqrt());
+            }
+        }
+        Ok(DMatrix::from_columns(&cols))
+    }
+
     /// The prepared sensors; a sensor not in `theta` is ideal (its error is not part of
     /// the calibration, and the sensitivities never read it).
     fn prepared(&self) -> Result<(PreparedSensor, PreparedSensor)> {
@@ -484,7 +525,7 @@ pub fn calibration_covariance_on(
     cal: &Calibration,
     toolface: &Toolface,
 ) -> Result<PositionCovariances> {
-    let l = cal.cholesky()?;
+    let l = cal.factor()?;
     let sens = Sensitivities::new(cal, site)?;
     let passes = toolface_passes(toolface, traj)?;
     let (total, _) = propagate_factor(geom, &sens, site, traj, &passes, &l, false);
@@ -555,7 +596,7 @@ pub fn eigen_terms(
     cal: &Calibration,
     toolface: &Toolface,
 ) -> Result<(Vec<EigenTerm>, PositionCovariances)> {
-    cal.cholesky()?; // the same checks and errors as the total
+    cal.factor()?; // the same checks and errors as the total
     let eig = SymmetricEigen::new(cal.covariance.clone());
     let p = cal.n_params();
     let mut order: Vec<usize> = (0..p).collect();

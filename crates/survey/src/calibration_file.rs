@@ -1,150 +1,112 @@
-//! The calibration covariance file (`--params`): JSON.
-//!
-//! ```json
-//! {
-//!   "format": "incal-calibration-covariance/1",
-//!   "parameterisation": "symmetric",
-//!   "free": "both",
-//!   "names": ["Kg_xx", "...", "Om_z"],
-//!   "theta": [9.80665, "..."],
-//!   "covariance": [[1e-6, "..."], ["..."]],
-//!   "g_norm": 1.0,
-//!   "b_norm": 1.0
-//! }
-//! ```
-//!
-//! `names` is optional; when present it must be the layout's names in order (a guard
-//! against a covariance from another layout). `g_norm` and `b_norm` default to 1.
+//! A calibration's covariance from its parameter file (`--params P.json`): the
+//! `incal-params/2` file `incal calibrate` writes, with its `report.covariance`
+//! (crates/formats, `params::v2::CovarianceV2`). One format for a calibration and its
+//! uncertainty: the sensor model (`calibration.parameterisation`, `acc`, `mag`) gives the
+//! nominal parameters, the covariance member their covariance, in the gauge the file's
+//! conventions fix, and `field_norm` the field magnitude the magnetometer's K is normalised
+//! to. Temperature terms, when the calibration has them, are left out: a survey sees the
+//! sensors at their reference temperature (the marginal covariance of the sensor
+//! parameters is the block of their rows and columns).
 
 use crate::calibration::Calibration;
 use crate::error::{Error, Result};
-use model::{Free, Parameterisation};
-use nalgebra::DMatrix;
-use serde::{Deserialize, Serialize};
+use formats::params::v2::{CalibrationV2, DocumentV2, KindV2};
+use formats::params::{Document, units::DEG};
+use model::{Free, SensorErrors};
+use nalgebra::{DMatrix, Matrix3, Vector3};
 use std::path::Path;
 
-/// The format tag.
-pub const FORMAT: &str = "incal-calibration-covariance/1";
+/// How to get a parameter file with a covariance, for the error messages.
+pub const HOW: &str = "calibrate with a sensor-model method (`incal calibrate --method trr|sqp|vector|invariant|field ... --out P.json` writes `report.covariance`)";
 
-/// The file's serde shape.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CalibrationFile {
-    /// [`FORMAT`].
-    pub format: String,
-    /// `symmetric`, `full` or `axes`.
-    pub parameterisation: Parameterisation,
-    /// `acc`, `mag` or `both`.
-    pub free: Free,
-    /// Parameter names (optional check).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub names: Option<Vec<String>>,
-    /// Nominal parameters.
-    pub theta: Vec<f64>,
-    /// Covariance, one row per parameter.
-    pub covariance: Vec<Vec<f64>>,
-    /// Norm of the corrected gravity.
-    #[serde(default = "one")]
-    pub g_norm: f64,
-    /// Norm of the corrected field.
-    #[serde(default = "one")]
-    pub b_norm: f64,
-}
-
-fn one() -> f64 {
-    1.0
-}
-
-impl CalibrationFile {
-    /// The file of a calibration.
-    pub fn from_calibration(cal: &Calibration) -> Self {
-        Self {
-            format: FORMAT.into(),
-            parameterisation: cal.param,
-            free: cal.free,
-            names: Some(cal.names()),
-            theta: cal.theta.clone(),
-            covariance: cal
-                .covariance
-                .row_iter()
-                .map(|r| r.iter().copied().collect())
-                .collect(),
-            g_norm: cal.g_norm,
-            b_norm: cal.b_norm,
-        }
+/// The calibration of a parameter file's document; `file` names it in errors.
+pub fn from_document(doc: &DocumentV2, file: &str) -> Result<Calibration> {
+    let bad = |key: &str, m: String| Error::Calibration(format!("{file}: at `{key}`: {m}"));
+    let c: &CalibrationV2 = &doc.calibration;
+    if c.kind != KindV2::Sensor {
+        return Err(Error::Calibration(format!(
+            "{file}: an `rbf` calibration has no sensor parameters and so no covariance: {HOW}"
+        )));
     }
-
-    /// Validate into a [`Calibration`]; `file` names the source in errors.
-    pub fn into_calibration(self, file: &str) -> Result<Calibration> {
-        let bad = |m: String| Error::Calibration(format!("{file}: {m}"));
-        if self.format != FORMAT {
-            return Err(bad(format!(
-                "key `format`: `{}`, expected `{FORMAT}`",
-                self.format
-            )));
-        }
-        let p = self.theta.len();
-        if self.covariance.len() != p {
-            return Err(bad(format!(
-                "key `covariance`: {} rows for {p} parameters",
-                self.covariance.len()
-            )));
-        }
-        if let Some(i) = self.covariance.iter().position(|r| r.len() != p) {
-            return Err(bad(format!(
-                "key `covariance`: row {} has {} entries, expected {p}",
-                i + 1,
-                self.covariance[i].len()
-            )));
-        }
-        let cal = Calibration {
-            param: self.parameterisation,
-            free: self.free,
-            theta: self.theta,
-            covariance: DMatrix::from_fn(p, p, |i, j| self.covariance[i][j]),
-            g_norm: self.g_norm,
-            b_norm: self.b_norm,
+    let Some(cov) = &doc.report.covariance else {
+        return Err(Error::Calibration(format!(
+            "{file}: the parameter file has no parameter covariance (`report.covariance`): {HOW}"
+        )));
+    };
+    cov.validate(c).map_err(|e| bad(&e.key, e.problem))?;
+    let param = c.parameterisation.ok_or_else(|| {
+        bad(
+            "calibration.parameterisation",
+            "missing: `symmetric`, `full` or `axes`".into(),
+        )
+    })?;
+    let acc = c
+        .acc
+        .as_ref()
+        .ok_or_else(|| bad("calibration.acc", "missing".into()))?;
+    let sensor = |k: &[[f64; 3]; 3], o: [f64; 3], key: &str| -> Result<Vec<f64>> {
+        let e = SensorErrors::new(Matrix3::from_fn(|i, j| k[i][j]), Vector3::from(o));
+        param.pack(&e).map_err(|e| bad(key, e.to_string()))
+    };
+    let mut theta = sensor(&acc.k_row_major, acc.o, "calibration.acc.Kg_row_major")?;
+    if let Some(m) = &c.mag {
+        theta.extend(sensor(&m.k_row_major, m.o, "calibration.mag.Km_row_major")?);
+    }
+    let free = if c.mag.is_some() {
+        Free::Both
+    } else {
+        Free::Acc
+    };
+    // the sensor parameters' rows and columns (temperature terms left out), the `axes`
+    // angles from degrees to the model's radians
+    let mut names = param.sensor_names("Kg", "Og");
+    if c.mag.is_some() {
+        names.extend(param.sensor_names("Km", "Om"));
+    }
+    let (mut idx, mut unit) = (Vec::new(), Vec::new());
+    for n in &names {
+        let (file_name, u) = if formats::params::units::is_axes_angle(n) {
+            (format!("{n}_deg"), DEG)
+        } else {
+            (n.clone(), 1.0)
         };
-        if cal.n_params() != p {
-            return Err(bad(format!(
-                "key `theta`: {p} entries, the {} parameterisation of {:?} has {}",
-                cal.param,
-                cal.free,
-                cal.n_params()
-            )));
-        }
-        if let Some(names) = &self.names {
-            let want = cal.names();
-            if names != &want {
-                let i = names
-                    .iter()
-                    .zip(&want)
-                    .position(|(a, b)| a != b)
-                    .unwrap_or(names.len().min(want.len()));
-                return Err(bad(format!(
-                    "key `names`: entry {} is `{}`, the layout's is `{}`",
-                    i + 1,
-                    names.get(i).map_or("(none)", |s| s.as_str()),
-                    want.get(i).map_or("(none)", |s| s.as_str())
-                )));
-            }
-        }
-        Ok(cal)
+        let i = cov
+            .names
+            .iter()
+            .position(|x| *x == file_name)
+            .ok_or_else(|| {
+                bad(
+                    "report.covariance.names",
+                    format!("no `{file_name}`: expected the calibration's parameters"),
+                )
+            })?;
+        idx.push(i);
+        unit.push(u);
     }
+    let p = idx.len();
+    let m = &cov.matrix_row_major;
+    let covariance = DMatrix::from_fn(p, p, |a, b| m[idx[a]][idx[b]] / (unit[a] * unit[b]));
+    let cal = Calibration {
+        param,
+        free,
+        theta,
+        covariance,
+        g_norm: 1.0,
+        b_norm: cov.field_norm,
+    };
+    cal.factor()
+        .map_err(|e| Error::Calibration(format!("{file}: {e}")))?;
+    Ok(cal)
+}
 
-    /// Parse JSON.
-    pub fn from_json_str(s: &str, file: &str) -> Result<Calibration> {
-        let raw: Self =
-            serde_json::from_str(s).map_err(|e| Error::Calibration(format!("{file}: {e}")))?;
-        raw.into_calibration(file)
-    }
-
-    /// Read a file.
-    pub fn from_path(path: &Path) -> Result<Calibration> {
-        let s = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Self::from_json_str(&s, &path.display().to_string())
+/// Read a parameter file's calibration and covariance.
+pub fn from_path(path: &Path) -> Result<Calibration> {
+    let file = path.display().to_string();
+    let doc = formats::params::load(path).map_err(|e| Error::Calibration(e.to_string()))?;
+    match doc {
+        Document::V2(d) => from_document(&d, &file),
+        Document::V1(_) => Err(Error::Calibration(format!(
+            "{file}: an `incal-params/1` file has no parameter covariance: {HOW}"
+        ))),
     }
 }

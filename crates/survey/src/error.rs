@@ -66,6 +66,16 @@ pub enum Error {
         /// The pivot value.
         value: f64,
     },
+    /// The calibration covariance has a negative eigenvalue: not a covariance.
+    #[error(
+        "calibration: the parameter covariance is not positive semi-definite (eigenvalue {value:.3e} along {direction})"
+    )]
+    NotSemiDefinite {
+        /// The eigenvalue.
+        value: f64,
+        /// The two largest components of its eigenvector, by parameter name.
+        direction: String,
+    },
     /// An MD outside the trajectory.
     #[error("MD {md} is outside the trajectory ({first} to {last})")]
     MdOutOfRange {

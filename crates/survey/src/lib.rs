@@ -18,7 +18,6 @@ pub mod weighting;
 pub use calibration::{
     Calibration, EigenTerm, Toolface, calibration_covariance, eigen_terms, iscwsa_summary,
 };
-pub use calibration_file::CalibrationFile;
 pub use covariance::{Ellipse, PositionCovariances, SourceCovariance};
 pub use error::{Error, Result};
 pub use error_model::{position_covariances, propagate};

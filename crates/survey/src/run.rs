@@ -3,7 +3,6 @@
 //! summary (its `Display` is the text to print).
 
 use crate::calibration::{Toolface, eigen_terms, iscwsa_summary};
-use crate::calibration_file::CalibrationFile;
 use crate::covariance::PositionCovariances;
 use crate::error::{Error, Result};
 use crate::error_model::propagate;
@@ -26,8 +25,8 @@ pub struct SurveyOptions {
     pub site: PathBuf,
     /// `--tool-model FILE` (TOML or JSON); default the shipped ISCWSA MWD Rev5.
     pub tool_model: Option<PathBuf>,
-    /// `--params P.json`: a calibration covariance file; its terms replace the tool
-    /// model's sensor terms.
+    /// `--params P.json`: a calibration's parameter file (`incal-params/2` with
+    /// `report.covariance`); its covariance's terms replace the tool model's sensor terms.
     pub params: Option<PathBuf>,
     /// `--sigma N`: the summary's semi-axes and ellipse at N standard deviations.
     pub sigma: f64,
@@ -148,7 +147,7 @@ pub fn run(opts: &SurveyOptions) -> Result<Summary> {
     };
     let mut toolface_note = None;
     let cal = match &opts.params {
-        Some(p) => Some(CalibrationFile::from_path(p)?),
+        Some(p) => Some(crate::calibration_file::from_path(p)?),
         None => None,
     };
     if cal.is_some() {

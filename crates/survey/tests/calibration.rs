@@ -230,20 +230,33 @@ fn bad_calibrations_are_named_errors() {
     let (t, site) = well();
     let mut cal = rev5_diagonal(&site);
     let i = index(&cal, "Om_y");
+    // a zero variance (a gauge fixed by convention) is semi-definite: accepted, and that
+    // parameter adds nothing
     cal.covariance[(i, i)] = 0.0;
+    let zero = calibration_covariance(&t, &site, &cal, &Toolface::Averaged).unwrap();
+    assert!(zero.total.last().unwrap().trace() > 0.0);
+    // a negative one is not a covariance
+    cal.covariance[(i, i)] = -1.0;
     let e = calibration_covariance(&t, &site, &cal, &Toolface::Averaged)
         .unwrap_err()
         .to_string();
-    assert!(e.contains("singular") && e.contains("Om_y"), "{e}");
+    assert!(
+        e.contains("not positive semi-definite") && e.contains("Om_y"),
+        "{e}"
+    );
     let mut cal = rev5_diagonal(&site);
     let (a, b) = (index(&cal, "Og_x"), index(&cal, "Og_y"));
-    let c = (cal.covariance[(a, a)] * cal.covariance[(b, b)]).sqrt();
+    // a correlation above 1: indefinite
+    let c = 1.5 * (cal.covariance[(a, a)] * cal.covariance[(b, b)]).sqrt();
     cal.covariance[(a, b)] = c;
     cal.covariance[(b, a)] = c;
     let e = calibration_covariance(&t, &site, &cal, &Toolface::Averaged)
         .unwrap_err()
         .to_string();
-    assert!(e.contains("singular") && e.contains("Og_y"), "{e}");
+    assert!(
+        e.contains("not positive semi-definite") && e.contains("Og_x") && e.contains("Og_y"),
+        "{e}"
+    );
     let cal = rev5_diagonal(&site);
     let e =
         Calibration::from_row_major(cal.param, cal.free, cal.theta.clone(), &[1.0; 17], 1.0, 1.0)

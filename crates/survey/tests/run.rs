@@ -2,7 +2,7 @@
 //! and bad input named by file, line or key.
 
 use std::path::Path;
-use survey::{CalibrationFile, DepthUnit, Site, SurveyOptions, ToolModel, Trajectory, run};
+use survey::{DepthUnit, Site, SurveyOptions, ToolModel, Trajectory, run};
 
 const SITE: &str = "latitude_deg = 60\ng_m_s2 = 9.80665\nb_nt = 50000\ndip_deg = 72\n\
 declination_deg = -4\nconvergence_deg = 0\ndepth_unit = \"m\"\nazimuth_reference = \"true\"\n";
@@ -113,7 +113,7 @@ fn a_calibration_file_replaces_the_sensor_terms() {
         g_norm: 1.0,
         b_norm: 1.0,
     };
-    let json = serde_json::to_string(&CalibrationFile::from_calibration(&cal)).unwrap();
+    let json = params_json(&cal);
     o.params = Some(write(dir.path(), "cal.json", &json));
     let s = run(&o).unwrap();
     println!("{s}");
@@ -137,7 +137,55 @@ fn a_calibration_file_replaces_the_sensor_terms() {
     let bad = json.replace("\"Kg_xx\"", "\"Kg_x\"");
     o.params = Some(write(dir.path(), "bad.json", &bad));
     let e = run(&o).unwrap_err().to_string();
-    assert!(e.contains("bad.json") && e.contains("`Kg_x`"), "{e}");
+    assert!(
+        e.contains("bad.json") && e.contains("report.covariance.names[0]") && e.contains("`Kg_x`"),
+        "{e}"
+    );
+    // bad: a parameter file without a covariance says how to get one
+    let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    v["report"].as_object_mut().unwrap().remove("covariance");
+    o.params = Some(write(dir.path(), "nocov.json", &v.to_string()));
+    let e = run(&o).unwrap_err().to_string();
+    assert!(
+        e.contains("nocov.json")
+            && e.contains("no parameter covariance")
+            && e.contains("incal calibrate"),
+        "{e}"
+    );
+}
+
+/// A sensor calibration's `incal-params/2` file with its covariance (a symmetric
+/// calibration of both sensors; the report carries only what the survey reads).
+fn params_json(cal: &survey::Calibration) -> String {
+    let k =
+        |t: &[f64]| serde_json::json!([[t[0], t[3], t[4]], [t[3], t[1], t[5]], [t[4], t[5], t[2]]]);
+    let rows: Vec<Vec<f64>> = cal
+        .covariance
+        .row_iter()
+        .map(|r| r.iter().copied().collect())
+        .collect();
+    serde_json::json!({
+        "format": "incal-params/2",
+        "calibration": {
+            "kind": "sensor",
+            "parameterisation": "symmetric",
+            "acc": {"Kg_row_major": k(&cal.theta[..9]), "Og": &cal.theta[6..9]},
+            "mag": {"Km_row_major": k(&cal.theta[9..]), "Om": &cal.theta[15..18]},
+        },
+        "report": {
+            "method": "none", "objective": "none", "parameterisation": "symmetric",
+            "start": "test", "stages": [], "parameters": {}, "identifiability": null,
+            "train_inclination_deg": null, "train_azimuth_deg": null,
+            "equioscillation": null, "warnings": [],
+            "covariance": {
+                "estimator": "gauss-newton",
+                "names": cal.names(),
+                "matrix_row_major": rows,
+                "field_norm": cal.b_norm,
+            },
+        },
+    })
+    .to_string()
 }
 
 #[test]

@@ -152,8 +152,182 @@ pub struct ReportV2 {
     pub train_azimuth_deg: Option<StatsV2>,
     /// Equioscillation check of a minimax fit.
     pub equioscillation: Option<EquioscillationV2>,
+    /// The covariance of the fitted parameters at the optimum (absent: not computed, an
+    /// RBF compensation, or a file written before it existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub covariance: Option<CovarianceV2>,
     /// Things a user should know.
     pub warnings: Vec<String>,
+}
+
+/// How a covariance was estimated (calib's `covariance::Estimator`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EstimatorV2 {
+    /// `s^2 (J^T J)^+` with `s^2` estimated from the residuals (rows weighted by their
+    /// noise).
+    GaussNewton,
+    /// `H^+ (sum_c g_c g_c^T / (1 - h_c)) H^+` (rows not weighted by their noise; Method
+    /// II's least-squares linearisation).
+    Sandwich,
+}
+
+/// The `report.covariance` object: the covariance of the calibration's parameters, in the
+/// layout of [`covariance_names`] (each sensor's K part and O in the parameterisation's
+/// order, then its temperature terms; the `axes` angles in degrees, so their rows and
+/// columns in degrees), in the gauge the file's conventions fix (mean |G| = 1, mean |M| =
+/// `field_norm` over the training readings; a `symmetric` K has no rotation gauge).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CovarianceV2 {
+    /// `gauss-newton` or `sandwich`.
+    pub estimator: EstimatorV2,
+    /// The parameters of the rows and columns, in order.
+    pub names: Vec<String>,
+    /// One row per parameter.
+    pub matrix_row_major: Vec<Vec<f64>>,
+    /// The field magnitude B that `Km` is normalised to (the calibrated field's mean norm).
+    pub field_norm: f64,
+}
+
+/// Relative asymmetry a covariance may have: `|C_ij - C_ji| <= 1e-9 sqrt(C_ii C_jj)`. The
+/// writer prints the shortest decimals that read back exactly, so a matrix written
+/// symmetric reads back symmetric to the bit; 1e-9 admits another writer's rounding to
+/// about nine digits and nothing that could change a derived ellipse.
+pub const COVARIANCE_SYMMETRY_RTOL: f64 = 1e-9;
+
+/// The parameter names a sensor calibration's covariance has, in order (`None` for an RBF
+/// calibration or one without `parameterisation`): per sensor (`Kg`/`Og`, then `Km`/`Om`
+/// when the calibration has a magnetometer) the parameterisation's names, the `axes`
+/// angles with `_deg`, then that sensor's temperature terms when `calibration.temperature`
+/// has them (`Kg_s1_x`, ..., `Og_o1_z`, and the second order's).
+pub fn covariance_names(c: &CalibrationV2) -> Option<Vec<String>> {
+    let param = c.parameterisation.filter(|_| c.kind == KindV2::Sensor)?;
+    let order = |t: Option<&super::temperature::SensorTemperatureV2>| match t {
+        None => model::TemperatureOrder::None,
+        Some(t) if t.k2_per_c2.is_some() || t.o2_per_c2.is_some() => {
+            model::TemperatureOrder::Quadratic
+        }
+        Some(_) => model::TemperatureOrder::Linear,
+    };
+    let mut v = Vec::new();
+    let mut sensor = |k: &str, o: &str, t: model::TemperatureOrder| {
+        for n in param.sensor_names(k, o) {
+            v.push(if super::units::is_axes_angle(&n) {
+                format!("{n}_deg")
+            } else {
+                n
+            });
+        }
+        v.extend(t.names(k, o));
+    };
+    sensor("Kg", "Og", order(c.temperature.as_ref().map(|t| &t.acc)));
+    if c.mag.is_some() {
+        sensor(
+            "Km",
+            "Om",
+            order(c.temperature.as_ref().and_then(|t| t.mag.as_ref())),
+        );
+    }
+    Some(v)
+}
+
+impl CovarianceV2 {
+    /// Check it against the calibration it belongs to: a sensor calibration; the names
+    /// those of [`covariance_names`] in order; the matrix square of that size, finite,
+    /// symmetric within [`COVARIANCE_SYMMETRY_RTOL`], with a non-negative diagonal;
+    /// `field_norm` a positive number. Keys from the document root
+    /// (`report.covariance.matrix_row_major[2][5]`).
+    pub fn validate(&self, c: &CalibrationV2) -> Result<(), crate::error::DocError> {
+        use crate::error::{DocError, excerpt};
+        let key = "report.covariance";
+        let Some(want) = covariance_names(c) else {
+            return Err(DocError::new(
+                key,
+                "an `rbf` calibration has no sensor parameters and so no covariance: remove it",
+            ));
+        };
+        let n = want.len();
+        if self.names.len() != n {
+            return Err(DocError::new(
+                format!("{key}.names"),
+                format!(
+                    "{} names, the calibration has {n} parameters ({} ... {})",
+                    self.names.len(),
+                    want[0],
+                    want[n - 1]
+                ),
+            ));
+        }
+        if let Some(i) = (0..n).find(|&i| self.names[i] != want[i]) {
+            return Err(DocError::new(
+                format!("{key}.names[{i}]"),
+                format!(
+                    "`{}`, expected `{}` (the calibration's parameters in order)",
+                    excerpt(&self.names[i], 60),
+                    want[i]
+                ),
+            ));
+        }
+        let m = &self.matrix_row_major;
+        if m.len() != n {
+            return Err(DocError::new(
+                format!("{key}.matrix_row_major"),
+                format!("{} rows, expected {n} (one per parameter)", m.len()),
+            ));
+        }
+        if let Some(i) = (0..n).find(|&i| m[i].len() != n) {
+            return Err(DocError::new(
+                format!("{key}.matrix_row_major[{i}]"),
+                format!("{} entries, expected {n} (a square matrix)", m[i].len()),
+            ));
+        }
+        for (i, row) in m.iter().enumerate() {
+            if let Some(j) = row.iter().position(|v| !v.is_finite()) {
+                return Err(DocError::new(
+                    format!("{key}.matrix_row_major[{i}][{j}]"),
+                    format!("{} is not a finite number", row[j]),
+                ));
+            }
+        }
+        if let Some(i) = (0..n).find(|&i| m[i][i] < 0.0) {
+            return Err(DocError::new(
+                format!("{key}.matrix_row_major[{i}][{i}]"),
+                format!(
+                    "the variance of `{}` is negative ({}): a covariance has a non-negative diagonal",
+                    want[i],
+                    crate::fmt_f64(m[i][i])
+                ),
+            ));
+        }
+        for i in 0..n {
+            for j in i + 1..n {
+                let tol = COVARIANCE_SYMMETRY_RTOL * (m[i][i] * m[j][j]).sqrt();
+                if (m[i][j] - m[j][i]).abs() > tol {
+                    return Err(DocError::new(
+                        format!("{key}.matrix_row_major[{i}][{j}]"),
+                        format!(
+                            "{} against {} at [{j}][{i}] ({} and {}): a covariance is symmetric (within {COVARIANCE_SYMMETRY_RTOL:e} of sqrt(C_ii C_jj))",
+                            crate::fmt_f64(m[i][j]),
+                            crate::fmt_f64(m[j][i]),
+                            want[i],
+                            want[j]
+                        ),
+                    ));
+                }
+            }
+        }
+        if !(self.field_norm.is_finite() && self.field_norm > 0.0) {
+            return Err(DocError::new(
+                format!("{key}.field_norm"),
+                format!(
+                    "{}: expected the positive field magnitude B that Km is normalised to",
+                    self.field_norm
+                ),
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// One solver run. Exactly one pair of cost keys is present, chosen by the unit of the
