@@ -339,3 +339,116 @@ fn a_well_in_feet_reports_feet_and_the_same_covariances() {
     let plan = std::fs::read_to_string(out_ft.join("plan_view.svg")).unwrap();
     assert!(plan.contains("east (ft)"));
 }
+
+/// `incal calibrate` writes the covariance into its parameter file, and `incal survey
+/// --params` of that file gives the position covariance of the same covariance given
+/// directly to the survey library (read back by calib's reader, its own path): the
+/// calibration's eigenvector terms in `sources.csv` sum, at every station, to
+/// `survey::calibration_covariance` of it, to 1e-9 of the station's trace (the two sum the
+/// same products in different orders: rounding, about 1e-14 relative). The vector
+/// calibration's covariance is positive definite; Method I joint's is semi-definite (its
+/// two scale gauges are fixed by convention).
+#[test]
+fn the_survey_of_a_parameter_file_is_the_survey_of_its_covariance() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let run = |args: &[&str]| {
+        let out = incal().args(args).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    let (train, az) = (d.join("train.csv"), d.join("az.csv"));
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    run(&["simulate", "--seed", "7", "--out", &s(&train)]);
+    run(&[
+        "simulate",
+        "--set",
+        "azimuth",
+        "--seed",
+        "7",
+        "--out",
+        &s(&az),
+    ]);
+    let (traj, site) = (wells().join("well1.csv"), wells().join("well1_site.toml"));
+    let site_v = survey::Site::from_path(&site).unwrap();
+    let t = survey::Trajectory::from_path(&traj, site_v.depth_unit).unwrap();
+    for method in [
+        &["--method", "vector"][..],
+        &["--method", "trr", "--objective", "joint"],
+    ] {
+        let p = d.join(format!("{}.json", method.join("_")));
+        let mut args = vec!["calibrate"];
+        args.extend_from_slice(method);
+        let (ts, azs, ps) = (s(&train), s(&az), s(&p));
+        args.extend(["--data", &ts, "--azimuth-data", &azs, "--out", &ps]);
+        run(&args);
+        let file = calib::ParamsFile::load(&p).unwrap();
+        let cov = file
+            .report
+            .covariance
+            .clone()
+            .expect("a covariance in the file");
+        let calib::Calibration::Sensor(c) = &file.calibration else {
+            panic!("a sensor calibration")
+        };
+        let mut theta = c.parameterisation.pack(&c.acc).unwrap();
+        theta.extend(c.parameterisation.pack(&c.mag.unwrap()).unwrap());
+        let flat: Vec<f64> = cov.matrix.iter().flatten().copied().collect();
+        let direct = survey::Calibration::from_row_major(
+            c.parameterisation,
+            model::Free::Both,
+            theta,
+            &flat,
+            1.0,
+            cov.field_norm,
+        )
+        .unwrap();
+        let want =
+            survey::calibration_covariance(&t, &site_v, &direct, &survey::Toolface::Averaged)
+                .unwrap();
+        let out = d.join(format!("survey_{}", method.join("_")));
+        let mut sargs = well1_args(&traj, &site, &out);
+        sargs.extend(["--params".as_ref(), os(&p)]);
+        let (code, _, err) = survey(&sargs);
+        assert_eq!(code, 0, "{err}");
+        let text = std::fs::read_to_string(out.join("sources.csv")).unwrap();
+        let mut got = vec![[0.0f64; 6]; t.len()];
+        let mut k = usize::MAX;
+        let mut last_md = f64::NAN;
+        for line in text.lines().skip(1) {
+            let f: Vec<&str> = line.split(',').collect();
+            let md: f64 = f[0].parse().unwrap();
+            if md != last_md {
+                k = k.wrapping_add(1);
+                last_md = md;
+            }
+            if f[1].starts_with("CAL-E") {
+                for (g, v) in got[k].iter_mut().zip(&f[2..8]) {
+                    *g += v.parse::<f64>().unwrap();
+                }
+            }
+        }
+        assert_eq!(k + 1, t.len());
+        for (k, (g, w)) in got.iter().zip(&want.total).enumerate() {
+            let w6 = [
+                w[(0, 0)],
+                w[(1, 1)],
+                w[(2, 2)],
+                w[(0, 1)],
+                w[(0, 2)],
+                w[(1, 2)],
+            ];
+            let tol = 1e-9 * w.trace().max(1e-30);
+            for (a, b) in g.iter().zip(&w6) {
+                assert!(
+                    (a - b).abs() <= tol,
+                    "{method:?} station {k}: {g:?} against {w6:?}"
+                );
+            }
+        }
+        assert!(want.total.last().unwrap().trace() > 0.0);
+    }
+}
