@@ -67,8 +67,10 @@ class CalibrationResult:
     ``nfev``, ``njev``, ``cost`` (the last stage's final cost: least squares
     ``0.5 * sum(r**2)`` with the residuals in radians, as scipy's ``least_squares``; a
     minimax fit's largest error, radians), ``x`` (the fitted parameter vector, names in
-    ``x_names``). incal's own: ``params`` (:class:`Params`), ``covariance`` (the parameter
-    covariance: None, as incal's fit report has none yet), ``identifiability``
+    ``x_names``). incal's own: ``params`` (:class:`Params`), ``covariance`` (the (n, n)
+    covariance of the parameters ``covariance_names`` at the optimum, estimated as
+    ``covariance_estimator`` says: ``"gauss-newton"`` or ``"sandwich"``; None for RBF),
+    ``identifiability``
     (:class:`Identifiability` or None), ``warnings``, ``label``, ``report`` (the whole fit
     report as a dict). ``result["x"]`` works as on scipy's result.
     """
@@ -173,10 +175,44 @@ class CalibrationResult:
         p: Params = c["params"]
         return p
 
+    def _covariance(self) -> Optional[Tuple[str, Tuple[str, ...], FloatArray, float]]:
+        c = self._cache
+        if "covariance" not in c:
+            v = self._fit.covariance()
+            c["covariance"] = (
+                None if v is None else (v[0], tuple(v[1]), frozen_array(v[2]), float(v[3]))
+            )
+        cov: Optional[Tuple[str, Tuple[str, ...], FloatArray, float]] = c["covariance"]
+        return cov
+
     @property
     def covariance(self) -> Optional[FloatArray]:
-        """The covariance of ``x``: None (incal's fit report does not estimate it yet)."""
-        return None
+        """The covariance of the fitted parameters at the optimum, (n, n), read-only: rows
+        and columns in the order of :attr:`covariance_names` (the parameter file's
+        ``report.covariance``; the ``axes`` angles in radians here, in degrees in the file),
+        in the gauge the file's conventions fix (mean |G| = 1, mean |M| = B). None for an
+        RBF network (no sensor parameters) or when the data do not determine the
+        parameters (the warnings say why)."""
+        c = self._covariance()
+        return None if c is None else c[2]
+
+    @property
+    def covariance_names(self) -> Optional[Tuple[str, ...]]:
+        """The parameters of :attr:`covariance`'s rows and columns (``Kg_xx``, ...), or
+        None."""
+        c = self._covariance()
+        return None if c is None else c[1]
+
+    @property
+    def covariance_estimator(self) -> Optional[str]:
+        """How :attr:`covariance` was estimated: ``"gauss-newton"`` (``s^2 (J^T J)^+`` with
+        ``s^2`` from the residuals: the rows are weighted by their noise: the vector fit,
+        noise-weighted Method I, the angle-and-invariant fit) or ``"sandwich"`` (the
+        leverage-corrected, position-clustered sandwich: the paper's unweighted
+        objectives, the two-stage fit, and Method II's least-squares linearisation), or
+        None."""
+        c = self._covariance()
+        return None if c is None else c[0]
 
     @property
     def identifiability(self) -> Optional[Identifiability]:
@@ -246,7 +282,8 @@ class CalibrationResult:
 
     def to_dict(self) -> Dict[str, Any]:
         """Everything as plain data: scipy's keys, ``x_names``, ``params`` (arrays),
-        ``covariance``, ``identifiability``, ``label``, ``warnings`` and ``report``."""
+        ``covariance`` (with ``covariance_names`` and ``covariance_estimator``),
+        ``identifiability``, ``label``, ``warnings`` and ``report``."""
         ident = self.identifiability
         p = self.params
         return {
@@ -262,6 +299,8 @@ class CalibrationResult:
                 "temperature": p.temperature,
             },
             "covariance": self.covariance,
+            "covariance_names": self.covariance_names,
+            "covariance_estimator": self.covariance_estimator,
             "identifiability": None
             if ident is None
             else {

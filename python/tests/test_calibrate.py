@@ -48,7 +48,11 @@ def test_params_are_row_major_as_in_the_file(train_az: incal.StandData) -> None:
     assert p.Kg.tolist() == doc["acc"]["Kg_row_major"]
     assert p.Om.tolist() == doc["mag"]["Om"]
     assert p.temperature is None
-    assert r.covariance is None
+    # the unweighted joint objective: the sandwich; 24 parameters of `full`, its rotation
+    # about the probe axis at the minimum-norm choice (named in the warnings)
+    assert r.covariance is not None and r.covariance.shape == (24, 24)
+    assert r.covariance_estimator == "sandwich"
+    assert any("no convention of the file fixes" in w for w in r.warnings)
 
 
 def test_tilt_fit_has_no_magnetometer(train: incal.StandData) -> None:
@@ -99,7 +103,9 @@ def test_to_dict_holds_everything(train: incal.StandData) -> None:
     for k in ["success", "status", "message", "nit", "nfev", "njev", "cost", "x", "x_names",
               "params", "covariance", "identifiability", "label", "warnings", "report"]:
         assert k in d
-    assert d["covariance"] is None
+    assert d["covariance"].shape == (9, 9)
+    assert d["covariance_names"] == d["x_names"]
+    assert d["covariance_estimator"] == "sandwich"
     assert d["identifiability"]["rank"] == 8  # 9 parameters, the scale of Kg unseen
 
 
@@ -153,3 +159,23 @@ def test_identify_false_skips_the_report(train: incal.StandData) -> None:
     b = incal.calibrate(train, objective="tilt")
     assert a.identifiability is None and b.identifiability is not None
     assert a.cost == b.cost and a.x.tolist() == b.x.tolist()
+
+
+def test_covariance_round_trips_and_names_its_estimator(
+    train: incal.StandData, tmp_path: Path
+) -> None:
+    tmp = tmp_path
+    r = incal.calibrate(train, method="vector")
+    c = r.covariance
+    assert c is not None and c.shape == (18, 18) and not c.flags.writeable
+    assert r.covariance_estimator == "gauss-newton"
+    assert r.covariance_names is not None and r.covariance_names[0] == "Kg_xx"
+    assert np.allclose(c, c.T, rtol=0, atol=0) and np.all(np.diag(c) > 0)
+    r.save(tmp / "v.json")
+    back = incal.load(tmp / "v.json")
+    assert back.covariance_estimator == "gauss-newton"
+    assert back.covariance_names == r.covariance_names
+    assert np.array_equal(back.covariance, c)
+    # RBF compensation has no sensor parameters: no covariance
+    rbf = incal.calibrate(train, method="rbf")
+    assert rbf.covariance is None and rbf.covariance_estimator is None

@@ -9,7 +9,7 @@ use crate::errors;
 use calib::{Calibration, FitData, ParamsFile, Site};
 use harness::MethodPlan;
 use model::Observation;
-use numpy::PyArray1;
+use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use std::path::Path;
@@ -362,6 +362,27 @@ impl Fit {
     /// or None.
     fn identifiability<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         convert::serde(py, &self.inner.file.report.identifiability)
+    }
+
+    /// The parameter covariance at the optimum: ``(estimator, names, matrix, field_norm)``
+    /// (``matrix`` an (n, n) array in the units of the parameters, the ``axes`` angles in
+    /// radians), or None (RBF, or no covariance: the warnings say why).
+    #[allow(clippy::type_complexity)]
+    fn covariance<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<Option<(String, Vec<String>, Bound<'py, PyArray2<f64>>, f64)>> {
+        let Some(c) = &self.inner.file.report.covariance else {
+            return Ok(None);
+        };
+        let m = PyArray2::from_vec2(py, &c.matrix)
+            .map_err(|e| errors::calibration(format!("covariance: {e}")))?;
+        Ok(Some((
+            c.estimator.name().into(),
+            c.names.clone(),
+            m,
+            c.field_norm,
+        )))
     }
 
     /// The fit report (calib's, costs in the solver's units) as a dict.
