@@ -266,7 +266,14 @@ impl Method for FieldMethod {
                 }
             ));
         }
+        // The reference-free fit's parameters are crates/field's (its sensor model, the
+        // pointing axis, the dip, the group directions), carried to the probe frame through
+        // the pointing axis' rotation: its covariance needs the delta method through that
+        // map, which is not implemented yet.
         let covariance = None;
+        warnings.push(
+            "no parameter covariance: not computed for the reference-free method yet (its parameters are mapped into the probe frame through the fitted pointing axis; the delta method through that map is not implemented)".into(),
+        );
         let mut parameters = Vec::with_capacity(2 * full.n_sensor() + 1);
         for (k, o, s) in [("Kg", "Og", &acc), ("Km", "Om", &mag)] {
             let values = full.pack(s)?;

@@ -7,7 +7,7 @@ use crate::covariance::{Estimator, ParameterCovariance};
 use crate::report::{Equioscillation, Termination};
 use crate::{Calibration, ErrorStats, FitReport, RbfCalibration, SensorCalibration, SolverReport};
 use formats::error::{DocError, ParamsError, excerpt};
-use formats::params::units::{CostUnit, DEG, is_axes_angle};
+use formats::params::units::{CostUnit, DEG, DEG2, is_axes_angle};
 use formats::params::v1::{CalibrationV1, KindV1, ReportV1, termination_from_status};
 use formats::params::v2::{
     AccV2, CalibrationV2, CovarianceV2, DirectionV2, DocumentV2, EquioscillationV2, EstimatorV2,
@@ -695,11 +695,7 @@ impl From<&FitReport> for ReportV2 {
 /// The file's covariance: the `axes` angles' rows and columns from radians to degrees,
 /// their names with `_deg`.
 fn covariance_v2(c: &ParameterCovariance) -> CovarianceV2 {
-    let unit: Vec<f64> = c
-        .names
-        .iter()
-        .map(|n| if is_axes_angle(n) { DEG } else { 1.0 })
-        .collect();
+    let angle: Vec<bool> = c.names.iter().map(|n| is_axes_angle(n)).collect();
     CovarianceV2 {
         estimator: match c.estimator {
             Estimator::GaussNewton => EstimatorV2::GaussNewton,
@@ -719,22 +715,39 @@ fn covariance_v2(c: &ParameterCovariance) -> CovarianceV2 {
         matrix_row_major: c
             .matrix
             .iter()
-            .zip(&unit)
-            .map(|(row, ui)| row.iter().zip(&unit).map(|(v, uj)| v * ui * uj).collect())
+            .zip(&angle)
+            .map(|(row, &ai)| {
+                row.iter()
+                    .zip(&angle)
+                    .map(|(v, &aj)| v * entry_unit(ai, aj))
+                    .collect()
+            })
             .collect(),
         field_norm: c.field_norm,
+    }
+}
+
+/// The factor from an entry's units in memory to the file's: deg^2 per rad^2 between two
+/// `axes` angles, deg per rad between an angle and another parameter. One constant per
+/// entry each way (written `x * u`, read `x / u`), so a file reads back and writes again to
+/// the same bytes (formats::params::units::DEG).
+fn entry_unit(a: bool, b: bool) -> f64 {
+    match (a, b) {
+        (true, true) => DEG2,
+        (true, false) | (false, true) => DEG,
+        (false, false) => 1.0,
     }
 }
 
 /// The covariance in memory from the file's (already validated against its calibration):
 /// the `axes` angles back to radians.
 fn covariance_from_v2(c: &CovarianceV2) -> ParameterCovariance {
-    let (names, unit): (Vec<String>, Vec<f64>) = c
+    let (names, angle): (Vec<String>, Vec<bool>) = c
         .names
         .iter()
         .map(|n| match strip_angle(n, "_deg") {
-            Some(stem) => (stem.to_string(), DEG),
-            None => (n.clone(), 1.0),
+            Some(stem) => (stem.to_string(), true),
+            None => (n.clone(), false),
         })
         .unzip();
     ParameterCovariance {
@@ -746,8 +759,13 @@ fn covariance_from_v2(c: &CovarianceV2) -> ParameterCovariance {
         matrix: c
             .matrix_row_major
             .iter()
-            .zip(&unit)
-            .map(|(row, ui)| row.iter().zip(&unit).map(|(v, uj)| v / ui / uj).collect())
+            .zip(&angle)
+            .map(|(row, &ai)| {
+                row.iter()
+                    .zip(&angle)
+                    .map(|(v, &aj)| v / entry_unit(ai, aj))
+                    .collect()
+            })
             .collect(),
         field_norm: c.field_norm,
     }

@@ -113,8 +113,27 @@ fn sensor_report(method: &str, param: Parameterisation, with_mag: bool) -> FitRe
             required: 17,
             tolerance: 1e-5,
         }),
+        covariance: Some(covariance(names, method == "sqp")),
         warnings: vec!["a \"quoted\" warning".into()],
     }
+}
+
+/// A covariance over `names`: positive definite, every entry distinct, with entries that
+/// do not print short (so a lossy write would show).
+fn covariance(names: Vec<String>, sandwich: bool) -> calib::ParameterCovariance {
+    let n = names.len();
+    let a = nalgebra::DMatrix::from_fn(n, n, |i, j| ((i * 7 + j * 3) % 11) as f64 / 13.0 + 0.1);
+    let m = &a * a.transpose() * 1.234_567_891e-6 + nalgebra::DMatrix::identity(n, n) * 1e-7;
+    calib::ParameterCovariance::new(
+        if sandwich {
+            calib::Estimator::Sandwich
+        } else {
+            calib::Estimator::GaussNewton
+        },
+        names,
+        &m,
+        0.987_654_321,
+    )
 }
 
 fn sensor_file(param: Parameterisation, with_mag: bool, method: &str) -> ParamsFile {
@@ -153,6 +172,7 @@ fn rbf_file(input: calib::rbf_comp::RbfInput, standardise: bool) -> ParamsFile {
     };
     report.parameters.clear();
     report.identifiability = None;
+    report.covariance = None;
     report.stages = vec![stage("rbf", 0.0, 4.875e-29, Termination::Solved)];
     ParamsFile::new(Calibration::Rbf(RbfCalibration { input, network }), report)
 }
@@ -192,10 +212,17 @@ fn every_kind() -> Vec<(String, ParamsFile)> {
             o2_per_c2: Some([1e-7, 0.0, 0.0]),
         }),
     };
-    v.push((
-        "full mag temperature".into(),
-        sensor_file(Parameterisation::Full, true, "trr").with_temperature(temp),
-    ));
+    let mut f = sensor_file(Parameterisation::Full, true, "trr").with_temperature(temp);
+    // the covariance's layout then includes each sensor's temperature terms (second order:
+    // the accelerometer's k2 and the magnetometer's o2 make both quadratic)
+    let q = model::TemperatureOrder::Quadratic;
+    let full = Parameterisation::Full;
+    let mut names = full.sensor_names("Kg", "Og");
+    names.extend(q.names("Kg", "Og"));
+    names.extend(full.sensor_names("Km", "Om"));
+    names.extend(q.names("Km", "Om"));
+    f.report.covariance = Some(covariance(names, false));
+    v.push(("full mag temperature".into(), f));
     v
 }
 
@@ -297,9 +324,23 @@ fn version_2_round_trips_losslessly_for_every_kind() {
             assert_eq!(n, m, "{name}");
             assert!(close(*a, *b), "{name}: {n} {a} vs {b}");
         }
+        // the covariance: entries of `axes` angles converted likewise, within an ulp
+        if let (Some(a), Some(b)) = (&f.report.covariance, &back.report.covariance) {
+            assert_eq!((&a.names, a.estimator), (&b.names, b.estimator), "{name}");
+            for (ra, rb) in a.matrix.iter().zip(&b.matrix) {
+                for (x, y) in ra.iter().zip(rb) {
+                    assert!(close(*x, *y), "{name}: covariance {x} vs {y}");
+                }
+            }
+        }
+        assert_eq!(
+            f.report.covariance.is_some(),
+            back.report.covariance.is_some()
+        );
         let mut r = back.report.clone();
         r.stages = f.report.stages.clone();
         r.parameters = f.report.parameters.clone();
+        r.covariance = f.report.covariance.clone();
         assert_eq!(
             r, f.report,
             "{name}: every other report field is copied exactly"
@@ -581,7 +622,9 @@ fn temperature_coefficients_are_validated() {
         },
         mag: None,
     };
-    let f = sensor_file(Parameterisation::Full, true, "trr").with_temperature(t);
+    let mut f = sensor_file(Parameterisation::Full, true, "trr").with_temperature(t);
+    // (the covariance's layout would need the temperature terms: a file without one)
+    f.report.covariance = None;
     let text = f.to_json(Path::new("x")).unwrap();
     let v: Value = serde_json::from_str(&text).unwrap();
     assert_eq!(v["calibration"]["temperature"]["t0_c"], 25.0);
@@ -685,4 +728,108 @@ fn random_version_2_files_round_trip_byte_for_byte() {
             Ok(())
         })
         .unwrap();
+}
+
+#[test]
+fn the_covariance_is_validated_at_its_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = v2_text();
+    let v: Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(v["report"]["covariance"]["estimator"], "gauss-newton");
+    assert_eq!(v["report"]["covariance"]["names"][0], "Kg_xx");
+    let edit = |f: &dyn Fn(&mut Value)| {
+        let mut v: Value = serde_json::from_str(&text).unwrap();
+        f(&mut v);
+        err_of(dir.path(), &v.to_string())
+    };
+    fn cov(v: &mut Value) -> &mut Value {
+        &mut v["report"]["covariance"]
+    }
+    let key_of = |e: &ParamsError| match e {
+        ParamsError::Invalid { key, .. } | ParamsError::Shape { key, .. } => key.clone(),
+        other => panic!("{other}"),
+    };
+    // names from another layout
+    let e = edit(&|v| cov(v)["names"][3] = "Kg_yx".into());
+    assert_eq!(key_of(&e), "report.covariance.names[3]", "{e}");
+    assert!(e.to_string().contains("expected `Kg_xy`"), "{e}");
+    let e = edit(&|v| {
+        cov(v)["names"].as_array_mut().unwrap().pop();
+    });
+    assert_eq!(key_of(&e), "report.covariance.names", "{e}");
+    // not square
+    let e = edit(&|v| {
+        cov(v)["matrix_row_major"].as_array_mut().unwrap().pop();
+    });
+    assert_eq!(key_of(&e), "report.covariance.matrix_row_major", "{e}");
+    let e = edit(&|v| {
+        cov(v)["matrix_row_major"][4].as_array_mut().unwrap().pop();
+    });
+    assert_eq!(key_of(&e), "report.covariance.matrix_row_major[4]", "{e}");
+    // not symmetric (beyond 1e-9 of sqrt(C_ii C_jj))
+    let e = edit(&|v| {
+        let x = cov(v)["matrix_row_major"][1][2].as_f64().unwrap();
+        cov(v)["matrix_row_major"][1][2] = (x * 1.001).into();
+    });
+    assert_eq!(
+        key_of(&e),
+        "report.covariance.matrix_row_major[1][2]",
+        "{e}"
+    );
+    assert!(e.to_string().contains("symmetric"), "{e}");
+    // a negative variance
+    let e = edit(&|v| cov(v)["matrix_row_major"][2][2] = (-1e-9).into());
+    assert_eq!(
+        key_of(&e),
+        "report.covariance.matrix_row_major[2][2]",
+        "{e}"
+    );
+    assert!(e.to_string().contains("Kg_zz"), "{e}");
+    // not a number, an unknown estimator, a bad field norm, an unknown key
+    let e = edit(&|v| cov(v)["matrix_row_major"][0][0] = "x".into());
+    assert_eq!(
+        key_of(&e),
+        "report.covariance.matrix_row_major[0][0]",
+        "{e}"
+    );
+    let e = edit(&|v| cov(v)["estimator"] = "bootstrap".into());
+    assert_eq!(key_of(&e), "report.covariance.estimator", "{e}");
+    let e = edit(&|v| cov(v)["field_norm"] = 0.0.into());
+    assert_eq!(key_of(&e), "report.covariance.field_norm", "{e}");
+    let e = edit(&|v| cov(v)["extra"] = 1.0.into());
+    assert_eq!(key_of(&e), "report.covariance.extra", "{e}");
+    // an RBF calibration has none
+    let rbf = rbf_file(calib::rbf_comp::RbfInput::Angles, false)
+        .to_json(Path::new("x"))
+        .unwrap();
+    let mut r: Value = serde_json::from_str(&rbf).unwrap();
+    r["report"]["covariance"] = v["report"]["covariance"].clone();
+    let e = err_of(dir.path(), &r.to_string());
+    assert_eq!(key_of(&e), "report.covariance", "{e}");
+    // a file without it still reads
+    let mut w: Value = serde_json::from_str(&text).unwrap();
+    w["report"].as_object_mut().unwrap().remove("covariance");
+    let p = write_tmp(dir.path(), "old.json", &w.to_string());
+    assert!(ParamsFile::load(&p).unwrap().report.covariance.is_none());
+}
+
+/// The `axes` angles' rows and columns are written in degrees (`Kg_mis_xy_deg`) and read
+/// back to radians: the variance of an angle scales by (180 / pi)^2.
+#[test]
+fn axes_angle_covariances_are_written_in_degrees() {
+    let f = sensor_file(Parameterisation::Axes, false, "trr");
+    let text = f.to_json(Path::new("x")).unwrap();
+    let v: Value = serde_json::from_str(&text).unwrap();
+    let c = &v["report"]["covariance"];
+    assert_eq!(c["names"][3], "Kg_mis_xy_deg");
+    let mem = f.report.covariance.as_ref().unwrap();
+    let deg = 180.0 / std::f64::consts::PI;
+    let written = c["matrix_row_major"][3][3].as_f64().unwrap();
+    assert!((written - mem.matrix[3][3] * deg * deg).abs() <= 1e-15 * written);
+    let written = c["matrix_row_major"][0][3].as_f64().unwrap();
+    assert!((written - mem.matrix[0][3] * deg).abs() <= 1e-15 * written.abs());
+    assert_eq!(
+        c["matrix_row_major"][0][0].as_f64().unwrap(),
+        mem.matrix[0][0]
+    );
 }

@@ -27,6 +27,14 @@ fn report_finite(r: &FitReport) -> bool {
         && stats(&r.train_inclination)
         && stats(&r.train_azimuth)
         && r.equioscillation.is_none_or(|e| e.tolerance.is_finite())
+        && r.covariance.as_ref().is_none_or(|c| {
+            let n = c.names.len();
+            c.field_norm.is_finite()
+                && c.field_norm > 0.0
+                && c.matrix.len() == n
+                && (0..n).all(|i| c.matrix[i].len() == n && c.matrix[i][i] >= 0.0)
+                && finite(c.matrix.iter().flatten().copied())
+        })
         && r.identifiability.as_ref().is_none_or(|id| {
             finite(id.singular_values.iter().copied())
                 && finite(id.condition)
@@ -80,6 +88,38 @@ fn fuzz_params_json_5000_cases() {
         })
         .collect();
     bases.extend(v2);
+    // the sensor files again with a covariance (report.covariance): its names, matrix rows
+    // and entries are mutated too
+    let with_cov: Vec<Vec<u8>> = bases[..3]
+        .iter()
+        .map(|b| {
+            let mut p = ParamsFile::parse(b, Path::new("base.json")).unwrap();
+            let Calibration::Sensor(s) = &p.calibration else {
+                panic!("a sensor fixture")
+            };
+            let param = s.parameterisation;
+            let mut names = param.sensor_names("Kg", "Og");
+            if s.mag.is_some() {
+                names.extend(param.sensor_names("Km", "Om"));
+            }
+            let n = names.len();
+            let m = nalgebra::DMatrix::from_fn(n, n, |i, j| {
+                if i == j {
+                    1e-6 * (1 + i) as f64
+                } else {
+                    1e-8 / (1 + i + j) as f64
+                }
+            });
+            p.report.covariance = Some(calib::ParameterCovariance::new(
+                calib::Estimator::Sandwich,
+                names,
+                &m,
+                1.0,
+            ));
+            p.to_json(Path::new("base.json")).unwrap().into_bytes()
+        })
+        .collect();
+    bases.extend(with_cov);
     let strategy = (0..bases.len(), prop::collection::vec(mutation(), 1..5));
     let parsed = std::cell::Cell::new(0);
     runner(3)

@@ -10,8 +10,9 @@
 
 use crate::calibration::Calibration;
 use crate::error::{Error, Result};
+use formats::params::Document;
+use formats::params::units::{DEG, DEG2};
 use formats::params::v2::{CalibrationV2, DocumentV2, KindV2};
-use formats::params::{Document, units::DEG};
 use model::{Free, SensorErrors};
 use nalgebra::{DMatrix, Matrix3, Vector3};
 use std::path::Path;
@@ -63,12 +64,12 @@ pub fn from_document(doc: &DocumentV2, file: &str) -> Result<Calibration> {
     if c.mag.is_some() {
         names.extend(param.sensor_names("Km", "Om"));
     }
-    let (mut idx, mut unit) = (Vec::new(), Vec::new());
+    let (mut idx, mut angle) = (Vec::new(), Vec::new());
     for n in &names {
-        let (file_name, u) = if formats::params::units::is_axes_angle(n) {
-            (format!("{n}_deg"), DEG)
+        let (file_name, a) = if formats::params::units::is_axes_angle(n) {
+            (format!("{n}_deg"), true)
         } else {
-            (n.clone(), 1.0)
+            (n.clone(), false)
         };
         let i = cov
             .names
@@ -81,11 +82,17 @@ pub fn from_document(doc: &DocumentV2, file: &str) -> Result<Calibration> {
                 )
             })?;
         idx.push(i);
-        unit.push(u);
+        angle.push(a);
     }
     let p = idx.len();
     let m = &cov.matrix_row_major;
-    let covariance = DMatrix::from_fn(p, p, |a, b| m[idx[a]][idx[b]] / (unit[a] * unit[b]));
+    // deg^2 between two angles, deg between an angle and another parameter
+    let unit = |a: usize, b: usize| match (angle[a], angle[b]) {
+        (true, true) => DEG2,
+        (true, false) | (false, true) => DEG,
+        (false, false) => 1.0,
+    };
+    let covariance = DMatrix::from_fn(p, p, |a, b| m[idx[a]][idx[b]] / unit(a, b));
     let cal = Calibration {
         param,
         free,
