@@ -229,8 +229,9 @@ def survey(
 ) -> SurveyResult:
     """Wellbore position uncertainty along a trajectory (``incal survey``): minimum
     curvature positions and the ISCWSA MWD Rev5 error model (or ``tool_model``, a TOML or
-    JSON file), with a calibration's covariance file (``params``) replacing its sensor
-    terms; semi-axes at ``sigma`` standard deviations. ``trajectory``: CSV
+    JSON file), with a calibration's parameter file (``params``: ``incal-params/2`` with its
+    covariance, as :meth:`CalibrationResult.save` writes it) replacing its sensor terms;
+    semi-axes at ``sigma`` standard deviations. ``trajectory``: CSV
     ``md,inc_deg,az_deg[,tvd,toolface_deg]``; ``site``: the site TOML (gravity, field, dip,
     declination, convergence, azimuth reference, depth unit). ``out``: a folder for the
     files (default a temporary one, removed after reading). The GIL is released; a

@@ -148,3 +148,27 @@ def test_survey(tmp: Path) -> None:
         incal.survey(src, tmp / "site.toml", sigma=-1.0)
     with pytest.raises(incal.InputError, match="nope.toml"):
         incal.survey(src, tmp / "nope.toml")
+
+
+def test_survey_with_a_saved_calibration(tmp: Path) -> None:
+    """A calibration saved from Python carries its covariance into ``incal.survey``: its
+    terms replace the tool model's sensor terms; a file without one is an InputError
+    saying how to get one."""
+    import json
+
+    src = REPO / "crates" / "survey" / "tests" / "data" / "well1_wellpath.csv"
+    (tmp / "site.toml").write_text(SITE)
+    train = incal.simulate(role="train", set="tilt", seed=7)
+    az = incal.simulate(role="train", set="azimuth", seed=7)
+    fit = incal.calibrate(train, method="vector", azimuth_data=az)
+    fit.save(tmp / "pv.json")
+    s = incal.survey(src, tmp / "site.toml", params=tmp / "pv.json", as_frame=False)
+    assert "sensor terms from the calibration" in s.summary["tool_model"]
+    sources = s.tables["sources"]["source"]
+    assert any(str(c).startswith("CAL-E") for c in sources)
+    assert not any(str(c) == "ABZ" for c in sources)
+    doc = json.loads((tmp / "pv.json").read_text())
+    del doc["report"]["covariance"]
+    (tmp / "nocov.json").write_text(json.dumps(doc))
+    with pytest.raises(incal.InputError, match="no parameter covariance"):
+        incal.survey(src, tmp / "site.toml", params=tmp / "nocov.json")
