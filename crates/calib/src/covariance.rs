@@ -210,6 +210,7 @@ impl Pinv {
 
     /// `H^+ g`.
     fn apply(&self, g: &DVector<f64>) -> DVector<f64> {
+        // (two-stage path)
         let mut c = self.v.tr_mul(g);
         for (x, s) in c.iter_mut().zip(&self.s) {
             *x /= s * s;
@@ -236,34 +237,21 @@ fn scaled(lin: &Linearised<'_>) -> Vec<f64> {
         .collect()
 }
 
-/// The scores `g_c = sum_{i in c} (J D)_i^T r_i` per cluster (scaled coordinates), in
-/// cluster order of first appearance, with each cluster's leverage
-/// `h_c = sum_{i in c} (J D)_i H^+ (J D)_i^T` (the trace of its block of the hat matrix:
-/// for clusters of several rows a scalar stand-in for CR2's matrix correction).
-fn scores(lin: &Linearised<'_>, js: &[f64], p: &Pinv) -> (Vec<DVector<f64>>, Vec<f64>) {
-    let n = lin.n;
-    let mut ids: Vec<usize> = Vec::new();
-    let mut out: Vec<DVector<f64>> = Vec::new();
-    let mut lev: Vec<f64> = Vec::new();
-    for (i, r) in lin.r.iter().enumerate() {
-        let c = lin.clusters.map_or(i, |c| c[i]);
-        let at = match ids.iter().position(|&x| x == c) {
-            Some(a) => a,
-            None => {
-                ids.push(c);
-                out.push(DVector::zeros(n));
-                lev.push(0.0);
-                out.len() - 1
-            }
-        };
-        let row = &js[i * n..(i + 1) * n];
-        for (o, j) in out[at].iter_mut().zip(row) {
-            *o += j * r;
+/// Dense cluster ids (0, 1, ... in order of first appearance) of the rows of `lin`.
+fn cluster_ids(lin: &Linearised<'_>) -> Vec<usize> {
+    let m = lin.m();
+    match lin.clusters {
+        None => (0..m).collect(),
+        Some(c) => {
+            let mut map = std::collections::HashMap::new();
+            c.iter()
+                .map(|&x| {
+                    let next = map.len();
+                    *map.entry(x).or_insert(next)
+                })
+                .collect()
         }
-        let jr = DVector::from_column_slice(row);
-        lev[at] += jr.dot(&p.apply(&jr));
     }
-    (out, lev)
 }
 
 /// The degrees-of-freedom factor of the cluster-robust sandwich (CR1):
@@ -292,7 +280,11 @@ pub struct Unfixed {
 
 fn unscale(cov_z: &DMatrix<f64>, null_z: &DMatrix<f64>, d: &[f64]) -> Unfixed {
     let n = d.len();
-    let cov = DMatrix::from_fn(n, n, |i, j| d[i] * cov_z[(i, j)] * d[j]);
+    // symmetric to the bit (the products above are symmetric only to rounding)
+    let cov = DMatrix::from_fn(n, n, |i, j| {
+        let (a, b) = (cov_z[(i, j)], cov_z[(j, i)]);
+        (d[i] * d[j]) * (0.5 * (a + b))
+    });
     let null = DMatrix::from_fn(n, null_z.ncols(), |i, j| d[i] * null_z[(i, j)]);
     Unfixed { cov, null }
 }
@@ -315,16 +307,38 @@ pub fn single(lin: &Linearised<'_>, estimator: Estimator) -> Result<Unfixed> {
             p.matrix() * s2
         }
         Estimator::Sandwich => {
-            let (g, lev) = scores(lin, &js, &p);
-            cr1(g.len(), m, k)?;
-            let mut acc = DMatrix::zeros(n, n);
-            for (gc, h) in g.iter().zip(&lev) {
-                let w = p.apply(gc);
-                // a leverage of 1 (a position that alone determines a direction) would
-                // divide by zero: capped at 0.99
-                acc.ger(1.0 / (1.0 - h.min(0.99)), &w, &w, 1.0);
+            // In the determined directions' coordinates: A = (J D) V S^-1 (m x k), whose
+            // row i gives the leverage |A_i|^2 of row i and the score A_i^T r_i; per
+            // cluster u_c = sum A_i r_i, h_c = sum |A_i|^2, and
+            // Cov_z = V S^-1 (sum_c u_c u_c^T / (1 - h_c)) S^-1 V^T.
+            let jm = DMatrix::from_row_slice(m, n, &js);
+            let mut a = jm * &p.v;
+            for (mut c, s) in a.column_iter_mut().zip(&p.s) {
+                c /= *s;
             }
-            acc
+            let ids = cluster_ids(lin);
+            let g = ids.iter().copied().max().map_or(0, |x| x + 1);
+            cr1(g, m, k)?;
+            let mut u = DMatrix::zeros(k, g);
+            let mut h = vec![0.0; g];
+            for i in 0..m {
+                let c = ids[i];
+                let row = a.row(i);
+                h[c] += row.norm_squared();
+                let mut col = u.column_mut(c);
+                col.axpy(lin.r[i], &row.transpose(), 1.0);
+            }
+            // a leverage of 1 (a position that alone determines a direction) would divide
+            // by zero: capped at 0.99
+            for (mut col, hc) in u.column_iter_mut().zip(&h) {
+                col /= (1.0 - hc.min(0.99)).sqrt();
+            }
+            let mut vs = p.v.clone();
+            for (mut c, s) in vs.column_iter_mut().zip(&p.s) {
+                c /= *s;
+            }
+            let w = &vs * u; // n x g
+            &w * w.transpose()
         }
     };
     Ok(unscale(&cov_z, &p.null, lin.scales))

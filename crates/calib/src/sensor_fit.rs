@@ -551,15 +551,16 @@ impl StageRows {
     }
 }
 
-/// The index of `o` in `seen` (appended when new): positions are told apart by value, so a
-/// position in both training sets is one position.
-fn position_id(seen: &mut Vec<model::Observation>, o: &model::Observation) -> usize {
-    match seen.iter().position(|s| s == o) {
-        Some(i) => i,
-        None => {
-            seen.push(*o);
-            seen.len() - 1
-        }
+/// Positions told apart by value (the bits of their readings and references), so that a
+/// position in both training sets is one position: each gets a dense id.
+#[derive(Default)]
+struct Positions(std::collections::HashMap<[u64; 8], usize>);
+
+impl Positions {
+    fn id(&mut self, o: &model::Observation) -> usize {
+        let key = [o.g.x, o.g.y, o.g.z, o.m.x, o.m.y, o.m.z, o.inc, o.az].map(f64::to_bits);
+        let next = self.0.len();
+        *self.0.entry(key).or_insert(next)
     }
 }
 
@@ -568,7 +569,7 @@ fn stage_rows(
     res: &AngleResiduals<'_>,
     x: &[f64],
     probe: &ProbeErrors,
-    seen: &mut Vec<model::Observation>,
+    seen: &mut Positions,
 ) -> Result<StageRows> {
     let (m, n) = (res.n_residuals(), res.n_params());
     let mut r = vec![0.0; m];
@@ -589,7 +590,7 @@ fn stage_rows(
             Some(o) => {
                 out.jac.extend_from_slice(jr);
                 out.r.push(r[i]);
-                out.clusters.push(position_id(seen, o));
+                out.clusters.push(seen.id(o));
             }
         }
     }
@@ -642,7 +643,7 @@ fn parameter_covariance(
     let probe = whole.unpack(p)?;
     let temperature = whole.unpack_temperature(p)?;
     let n = p.len();
-    let mut seen = Vec::new();
+    let mut seen = Positions::default();
     let free_scales = !settings.physics.is_some_and(|ph| ph.w_magnitude != 0.0);
     let rotation = usize::from(settings.param != Parameterisation::Symmetric);
     let scale = usize::from(free_scales);
