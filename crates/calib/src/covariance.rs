@@ -184,7 +184,7 @@ impl Pinv {
     fn new(js: &[f64], m: usize, n: usize) -> Result<Self> {
         let (sv, vecs) = singular_values_and_vectors(js, m, n)?;
         let top = sv.first().copied().unwrap_or(0.0);
-        if !(top > 0.0) {
+        if top.is_nan() || top <= 0.0 {
             return Err(Error::Linalg(
                 "covariance: the Jacobian is zero: the residuals see no parameter".into(),
             ));
@@ -321,8 +321,7 @@ pub fn single(lin: &Linearised<'_>, estimator: Estimator) -> Result<Unfixed> {
             cr1(g, m, k)?;
             let mut u = DMatrix::zeros(k, g);
             let mut h = vec![0.0; g];
-            for i in 0..m {
-                let c = ids[i];
+            for (i, &c) in ids.iter().enumerate() {
                 let row = a.row(i);
                 h[c] += row.norm_squared();
                 let mut col = u.column_mut(c);
@@ -552,9 +551,9 @@ mod tests {
         let s2 = r.iter().map(|v| v * v).sum::<f64>() / 3.0;
         let det = n * sxx - sx * sx;
         let want = [[sxx / det, -sx / det], [-sx / det, n / det]];
-        for i in 0..2 {
-            for j in 0..2 {
-                assert!((u.cov[(i, j)] - s2 * want[i][j]).abs() < 1e-14, "{i} {j}");
+        for (i, row) in want.iter().enumerate() {
+            for (j, w) in row.iter().enumerate() {
+                assert!((u.cov[(i, j)] - s2 * w).abs() < 1e-14, "{i} {j}");
             }
         }
         assert_eq!(u.null.ncols(), 0);

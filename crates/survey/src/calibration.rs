@@ -215,7 +215,7 @@ impl Calibration {
         let mut cols = Vec::new();
         for (i, &l) in eig.eigenvalues.iter().enumerate() {
             let v = eig.eigenvectors.column(i);
-            if l < -1e-9 * top || !(top > 0.0) {
+            if l < -1e-9 * top || top.is_nan() || top <= 0.0 {
                 let mut lead: Vec<(usize, f64)> = v.iter().copied().enumerate().collect();
                 lead.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
                 return Err(Error::NotSemiDefinite {
