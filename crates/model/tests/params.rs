@@ -115,19 +115,24 @@ proptest! {
                 let mut jac = vec![0.0; m * n];
                 res.residuals_jacobian(&p, &mut r, &mut jac).unwrap();
                 for j in 0..n {
-                    // Central differences with h = 1e-6 (relative to max(|p_j|, 1)): truncation
-                    // h^2 f'''/6 stays below ~1e-9 even where the azimuth's third derivative
-                    // reaches 1e3-1e4; round-off is ~eps |r| / h < 1e-9 for |r| <= pi. The
-                    // tolerance is 1e-6 of the column's scale plus 1e-8 for those two.
+                    // Five-point central differences with h = 1e-6 (relative to max(|p_j|, 1)):
+                    // truncation h^4 f^(5) / 30 stays far below 1e-9 even near INC = 9 deg,
+                    // where the azimuth's derivatives grow fast (a three-point difference was
+                    // off by 2e-4 on a column of scale 138 there: its h^2 f''' / 6 term);
+                    // round-off is ~1.5 eps |r| / h < 1e-9 for |r| <= pi. The tolerance is
+                    // 1e-6 of the column's scale plus 1e-8 for those two.
                     let h = 1e-6 * p[j].abs().max(1.0);
-                    let mut pp = p.clone(); pp[j] += h;
-                    let mut pm = p.clone(); pm[j] -= h;
-                    let (mut rp, mut rm) = (vec![0.0; m], vec![0.0; m]);
-                    res.residuals(&pp, &mut rp).unwrap();
-                    res.residuals(&pm, &mut rm).unwrap();
+                    let at = |k: f64| {
+                        let mut q = p.clone();
+                        q[j] += k * h;
+                        let mut r = vec![0.0; m];
+                        res.residuals(&q, &mut r).unwrap();
+                        r
+                    };
+                    let (rp2, rp, rm, rm2) = (at(2.0), at(1.0), at(-1.0), at(-2.0));
                     let col_scale = (0..m).map(|i| jac[i * n + j].abs()).fold(0.0, f64::max).max(1e-8);
                     for i in 0..m {
-                        let fd = (rp[i] - rm[i]) / (2.0 * h);
+                        let fd = (-rp2[i] + 8.0 * rp[i] - 8.0 * rm[i] + rm2[i]) / (12.0 * h);
                         let an = jac[i * n + j];
                         // relative 1e-6 of the column's scale (entries near zero are compared absolutely at that scale)
                         prop_assert!((fd - an).abs() <= 1e-6 * col_scale + 1e-8,
