@@ -111,7 +111,9 @@ def test_to_dict_holds_everything(train: incal.StandData) -> None:
 
 def test_settings_reach_the_method(train: incal.StandData) -> None:
     r = incal.calibrate(train, objective="tilt", algorithm="trf", max_nfev=500, tol=1e-10)
-    assert r.report["stages"][0]["solver"] == "lm"  # algorithm="auto" runs Levenberg-Marquardt unbounded
+    assert r.report["stages"][0]["solver"] == "trf"  # the algorithm asked for is the one that ran
+    auto = incal.calibrate(train, objective="tilt")
+    assert auto.report["stages"][0]["solver"] == "lm"  # "auto" runs Levenberg-Marquardt unbounded
     r2 = incal.calibrate(train, objective="tilt", initial={"kg": 9.0, "km": 0.6})
     assert "9" in r2.report["start"]
 
@@ -177,5 +179,5 @@ def test_covariance_round_trips_and_names_its_estimator(
     assert back.covariance_names == r.covariance_names
     assert np.array_equal(back.covariance, c)
     # RBF compensation has no sensor parameters: no covariance
-    rbf = incal.calibrate(train, method="rbf")
+    rbf = incal.calibrate(train, method="rbf", drop_near_vertical=True)
     assert rbf.covariance is None and rbf.covariance_estimator is None
