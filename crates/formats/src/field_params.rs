@@ -13,7 +13,7 @@
 //! it was chosen, the groups' directions, the solver's account, the in-sample figures):
 //! free-form JSON written for the reader, never used to compute an angle.
 
-use crate::error::{DocError, ParamsError, check_text, excerpt};
+use crate::error::{DocError, ParamsError, excerpt};
 use crate::params::temperature::TemperatureV2;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -354,49 +354,16 @@ pub fn load(path: &Path) -> Result<FieldDocument, ParamsError> {
 /// Parse field parameter-file bytes; `path` names the file in errors.
 pub fn parse(bytes: &[u8], path: &Path) -> Result<FieldDocument, ParamsError> {
     let file = || path.to_path_buf();
-    let text = check_text(bytes).map_err(|(offset, nul)| {
-        if nul {
-            ParamsError::NulByte {
-                file: file(),
-                offset,
-            }
-        } else {
-            ParamsError::NotUtf8 {
-                file: file(),
-                offset,
-            }
-        }
-    })?;
-    // The format first, so that a stand parameter file is told apart from a damaged
-    // field file.
-    #[derive(Deserialize)]
-    struct Probe {
-        format: Option<serde_json::Value>,
-    }
-    let probe: Probe = serde_json::from_str(text).map_err(|e| {
-        if e.is_syntax() || e.is_eof() {
-            ParamsError::Syntax {
-                file: file(),
-                line: e.line(),
-                column: e.column(),
-                message: crate::params::message(&e),
-            }
-        } else {
-            ParamsError::Shape {
-                file: file(),
-                line: e.line(),
-                column: e.column(),
-                key: "(top level)".into(),
-                message: format!("expected a JSON object with `\"format\": \"{FORMAT}\"`"),
-            }
-        }
-    })?;
+    // the format first, so that a stand parameter file is told apart from a damaged field
+    // file
+    let expected = format!("expected a JSON object with `\"format\": \"{FORMAT}\"`");
+    let (text, format) = crate::params::probe(bytes, path, &expected)?;
     let invalid = |key: &str, problem: String| ParamsError::Invalid {
         file: file(),
         key: key.into(),
         problem,
     };
-    match probe.format {
+    match format {
         Some(serde_json::Value::String(s)) if s == FORMAT => {}
         Some(serde_json::Value::String(s))
             if s == crate::params::FORMAT || s == crate::params::FORMAT_V1 =>

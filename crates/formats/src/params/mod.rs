@@ -43,8 +43,15 @@ pub fn load(path: &Path) -> Result<Document, ParamsError> {
     parse(&bytes, path)
 }
 
-/// Parse parameter-file bytes; `path` names the file in errors.
-pub fn parse(bytes: &[u8], path: &Path) -> Result<Document, ParamsError> {
+/// The text of a JSON file incal reads (no NUL byte, valid UTF-8) and the value of its
+/// top-level `format` key, read first so that one kind of file is told apart from a
+/// damaged file of another; `shape` says what the top level should be when it is not an
+/// object.
+pub(crate) fn probe<'a>(
+    bytes: &'a [u8],
+    path: &Path,
+    shape: &str,
+) -> Result<(&'a str, Option<serde_json::Value>), ParamsError> {
     let file = || path.to_path_buf();
     let text = check_text(bytes).map_err(|(offset, nul)| {
         if nul {
@@ -77,13 +84,22 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Document, ParamsError> {
                 line: e.line(),
                 column: e.column(),
                 key: "(top level)".into(),
-                message:
-                    "expected a JSON object with the keys `format`, `calibration` and `report`"
-                        .into(),
+                message: shape.into(),
             }
         }
     })?;
-    let tag = match probe.format {
+    Ok((text, probe.format))
+}
+
+/// Parse parameter-file bytes; `path` names the file in errors.
+pub fn parse(bytes: &[u8], path: &Path) -> Result<Document, ParamsError> {
+    let file = || path.to_path_buf();
+    let (text, format) = probe(
+        bytes,
+        path,
+        "expected a JSON object with the keys `format`, `calibration` and `report`",
+    )?;
+    let tag = match format {
         None => return Err(ParamsError::MissingFormat { file: file() }),
         Some(serde_json::Value::String(s)) => s,
         Some(_) => {
